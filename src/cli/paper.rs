@@ -1,0 +1,109 @@
+//! `ilirl paper`: every table of the paper.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+
+use super::{parse_learner_start, progress, with_threads};
+use crate::experiment::paper::{PaperParams, render_tables};
+use crate::experiment::summary::{Summary, summarise};
+use crate::experiment::{Experiment, run};
+use crate::io::atomic;
+use crate::teach::LearnerStart;
+
+/// Run the paper's Tables 1-6 and its Monte-Carlo figures, and print them as Markdown: mean ±
+/// std over seeds and a paired t-test against the table's baseline (random teacher for CIRL,
+/// batch learner for SPIRL).
+///
+/// Example: ilirl paper --seeds 200 --summary out/paper.json
+#[derive(Debug, Args)]
+pub struct PaperArgs {
+    /// Learner initialisations per environment and strategy.
+    #[arg(long, default_value_t = 200)]
+    seeds: usize,
+    /// Run seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Rollouts per learner feature expectation in the Monte-Carlo experiment.
+    #[arg(long, default_value_t = 20)]
+    mc_rollouts: usize,
+    /// Random transitions in the Monte-Carlo experiment.
+    #[arg(long, default_value_t = 0.2)]
+    mc_slip: f64,
+    /// minibatch or global: see `ilirl experiment --help`.
+    #[arg(long, default_value = "minibatch", value_parser = parse_learner_start)]
+    learner_start: LearnerStart,
+    /// Only these environments (comma-separated; default all).
+    #[arg(long, value_delimiter = ',')]
+    envs: Vec<String>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Write the summary JSON here.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+}
+
+impl Default for PaperArgs {
+    fn default() -> Self {
+        let p = PaperParams::default();
+        PaperArgs {
+            seeds: p.seeds,
+            seed: p.seed,
+            mc_rollouts: p.mc_rollouts,
+            mc_slip: p.mc_slip,
+            learner_start: p.learner_start,
+            envs: Vec::new(),
+            threads: None,
+            summary: None,
+        }
+    }
+}
+
+impl PaperArgs {
+    pub fn run(self) -> anyhow::Result<()> {
+        let params = PaperParams {
+            seeds: self.seeds,
+            seed: self.seed,
+            mc_rollouts: self.mc_rollouts,
+            mc_slip: self.mc_slip,
+            learner_start: self.learner_start,
+            envs: self.envs,
+            ..PaperParams::default()
+        };
+        let experiments: Vec<Experiment> =
+            params.experiments().into_iter().map(|e| e.check()).collect::<anyhow::Result<_>>().context("paper settings")?;
+        if experiments.is_empty() {
+            anyhow::bail!("--envs selects no experiment; use grid1, grid2, grid3, hanoi");
+        }
+        let total: usize = experiments.iter().map(Experiment::n_runs).sum();
+        let started = std::time::Instant::now();
+        let bar = progress::bar(total, "paper");
+        let mut summaries = Vec::new();
+        let mut timings = Vec::new();
+        for e in &experiments {
+            let t = std::time::Instant::now();
+            let result = with_threads(self.threads, || run(e, &|| bar.inc(1)))??;
+            summaries.push(summarise(&result));
+            timings.push((e.env.name(), e.variant.label(), t.elapsed().as_secs_f64()));
+        }
+        bar.finish_and_clear();
+        print!("{}", render_tables(&summaries));
+        for (env, variant, secs) in &timings {
+            eprintln!("  {env:6} {variant:40} {secs:7.2} s");
+        }
+        eprintln!(
+            "{total} training runs ({} seeds) in {:.2} s on {} threads",
+            params.seeds,
+            started.elapsed().as_secs_f64(),
+            self.threads.unwrap_or_else(rayon::current_num_threads)
+        );
+        if let Some(path) = &self.summary {
+            let doc = Summary { ilirl_version: env!("CARGO_PKG_VERSION"), seed: params.seed, seeds: params.seeds, experiments: summaries };
+            atomic::write_bytes(path, &serde_json::to_vec_pretty(&doc)?)?;
+            eprintln!("summary written to {}", path.display());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,74 @@
+//! A branch-free `exp` for the soft Bellman operator's log-sum-exp, written so that loops over
+//! slices vectorise. Pure IEEE-754 arithmetic (no platform libm), hence bit-reproducible across
+//! machines; relative error within a few ulp of the true value on [-708, 0].
+//!
+//! Method: x = n ln2 + r with n = round(x / ln2) and |r| <= ln2 / 2 (Cody-Waite split of ln2
+//! into a high part exact in products with n and a low correction), e^r by its degree-13 Taylor
+//! polynomial (truncation error below 1e-17), then 2^n assembled in the exponent bits.
+
+const LOG2E: f64 = std::f64::consts::LOG2_E;
+/// ln 2 split: LN2_HI has its low mantissa bits zero, so n * LN2_HI is exact for |n| < 2^11.
+const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+/// 1.5 * 2^52: adding it rounds to an integer held in the low mantissa bits.
+const ROUNDER: f64 = 6_755_399_441_055_744.0;
+/// Below this e^x is under 2^-1021; the result is clamped there (callers mask exact zeros).
+pub const EXP_MIN_ARG: f64 = -708.0;
+
+const INV_FACT: [f64; 14] = [
+    1.0,
+    1.0,
+    1.0 / 2.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5040.0,
+    1.0 / 40320.0,
+    1.0 / 362880.0,
+    1.0 / 3628800.0,
+    1.0 / 39916800.0,
+    1.0 / 479001600.0,
+    1.0 / 6227020800.0,
+];
+
+/// e^x for x <= 0 (inputs below -708, including -inf, give e^-708).
+#[inline(always)]
+pub fn exp_nonpositive(x: f64) -> f64 {
+    let x = x.max(EXP_MIN_ARG).min(0.0);
+    let t = x * LOG2E + ROUNDER;
+    let n = t - ROUNDER;
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    let mut p = INV_FACT[13];
+    for k in (0..13).rev() {
+        p = p * r + INV_FACT[k];
+    }
+    let bits = t.to_bits().wrapping_sub(ROUNDER.to_bits()).wrapping_add(1023) << 52;
+    p * f64::from_bits(bits)
+}
+
+/// `out[i] = e^(x[i])` for non-positive inputs.
+pub fn exp_nonpositive_slice(x: &[f64], out: &mut [f64]) {
+    for (o, &v) in out.iter_mut().zip(x) {
+        *o = exp_nonpositive(v);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_std_exp_to_a_few_ulp() {
+        let mut worst: f64 = 0.0;
+        for i in 0..200_000 {
+            let x = -(i as f64) * 708.0 / 200_000.0 - (i % 7) as f64 * 1e-9;
+            let x = x.max(-708.0);
+            let (a, b) = (exp_nonpositive(x), x.exp());
+            worst = worst.max(((a - b) / b).abs());
+        }
+        assert!(worst < 4.0 * f64::EPSILON, "worst relative error {worst:e}");
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        assert!(exp_nonpositive(f64::NEG_INFINITY) <= 1e-307);
+    }
+}

@@ -1,0 +1,33 @@
+//! The paper's mathematics of learning a reward: soft value iteration, occupancy and feature
+//! expectations (exact and Monte-Carlo), trajectory sampling, the online MaxEnt learner and the
+//! error metrics.
+//!
+//! Pure: no I/O, no clock, no logging. Uses `mdp`; must not import `teach` or anything above.
+
+pub mod band;
+pub mod fastmath;
+pub mod learner;
+pub mod metrics;
+pub mod occupancy;
+pub mod sample;
+pub mod soft_vi;
+
+pub use learner::{LearningRate, MaxEntLearner};
+pub use occupancy::Horizon;
+pub use soft_vi::{DeterministicPolicy, SoftMethod, SoftSolver, SoftVi, SoftViParams, optimal_policy};
+
+/// Why a learning computation failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IrlError {
+    #[error("{name} = {value} is invalid: expected {expected}")]
+    Parameter { name: &'static str, value: f64, expected: &'static str },
+    #[error(
+        "value iteration did not converge in {iterations} iterations (residual {residual:e} > {tol:e}); \
+         raise max_iter or tol"
+    )]
+    NotConverged { iterations: usize, residual: f64, tol: f64 },
+    #[error("{what} is not finite (weights too large?)")]
+    NotFinite { what: &'static str },
+    #[error("weight vector has {got} entries, the MDP has {expected} features")]
+    WeightLength { expected: usize, got: usize },
+}

@@ -1,0 +1,254 @@
+//! Discounted occupancies and feature expectations mu_pi = E[sum_t gamma^t phi(s_t, a_t)].
+//!
+//! Exact: state visitation D(s) = sum_t gamma^t P(s_t = s) by forward propagation
+//! d_{t+1} = P_pi^T d_t over a finite horizon (t = 0..H-1, the stationary policy), or by one
+//! sparse solve (I - gamma P_pi^T) D = P0 for H = infinity; then
+//! mu = sum_s D(s) sum_a pi(a|s) phi(s, a). Several start distributions propagate together.
+//! Monte-Carlo: the mean empirical mu_xi of N sampled trajectories.
+
+use rand::Rng;
+
+use super::band::{BandLu, BandOrdering};
+use super::sample::{sample_categorical, sample_trajectory};
+use super::soft_vi::fill_policy_matrix;
+use crate::mdp::{Mdp, Trajectory};
+
+/// Horizon of a feature expectation: t = 0..H-1, or the infinite discounted sum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Horizon {
+    Finite(usize),
+    Infinite,
+}
+
+impl Horizon {
+    /// Number of steps to sample for Monte-Carlo: H, or where gamma^t drops below 1e-12.
+    pub fn sampled_steps(self, gamma: f64) -> usize {
+        match self {
+            Horizon::Finite(h) => h,
+            Horizon::Infinite => ((1e-12f64).ln() / gamma.ln()).ceil() as usize,
+        }
+    }
+}
+
+/// Discounted state visitation over `horizon` steps for several start distributions at once,
+/// with P_pi given by its values on the MDP's policy pattern. Each step gathers
+/// d_{t+1}(s') = sum_s P(s, s') d_t(s) column by column of P (no scattered writes), one or two
+/// starts per pass.
+pub fn visitation_finite(mdp: &Mdp, p_values: &[f64], starts: &[&[f64]], horizon: usize) -> Vec<Vec<f64>> {
+    let (col_start, rows, slot) = mdp.policy_pattern_transpose();
+    let pt: Vec<f64> = slot.iter().map(|&e| p_values[e]).collect();
+    let gamma = mdp.gamma();
+    let mut out = Vec::with_capacity(starts.len());
+    for pair in starts.chunks(2) {
+        match pair {
+            [a, b] => {
+                let (x, y) = propagate::<true>(col_start, rows, &pt, a, b, gamma, horizon);
+                out.push(x);
+                out.push(y);
+            }
+            [a] => out.push(propagate::<false>(col_start, rows, &pt, a, a, gamma, horizon).0),
+            _ => unreachable!("chunks of at most two"),
+        }
+    }
+    out
+}
+
+/// Propagate `a` (and `b` when `TWO`).
+fn propagate<const TWO: bool>(
+    col_start: &[usize],
+    rows: &[usize],
+    pt: &[f64],
+    a: &[f64],
+    b: &[f64],
+    gamma: f64,
+    horizon: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = a.len();
+    let (mut da, mut db) = (a.to_vec(), b.to_vec());
+    let (mut acc_a, mut acc_b) = (vec![0.0; n], vec![0.0; n]);
+    let (mut na, mut nb) = (vec![0.0; n], vec![0.0; n]);
+    let mut g = 1.0;
+    for t in 0..horizon {
+        for s in 0..n {
+            acc_a[s] += g * da[s];
+            if TWO {
+                acc_b[s] += g * db[s];
+            }
+        }
+        if t + 1 == horizon {
+            break;
+        }
+        for c in 0..n {
+            let (mut x, mut y) = (0.0, 0.0);
+            let r = col_start[c]..col_start[c + 1];
+            for (&p, &s) in pt[r.clone()].iter().zip(&rows[r]) {
+                x += p * da[s];
+                if TWO {
+                    y += p * db[s];
+                }
+            }
+            na[c] = x;
+            if TWO {
+                nb[c] = y;
+            }
+        }
+        std::mem::swap(&mut da, &mut na);
+        if TWO {
+            std::mem::swap(&mut db, &mut nb);
+        }
+        g *= gamma;
+    }
+    (acc_a, if TWO { acc_b } else { Vec::new() })
+}
+
+/// Discounted state visitation for the infinite horizon, by one sparse solve.
+pub fn visitation_infinite(mdp: &Mdp, p_values: &[f64], start: &[f64]) -> Vec<f64> {
+    let (row_start, cols) = mdp.policy_pattern();
+    let ordering = BandOrdering::for_pattern(mdp.n_states(), row_start, cols);
+    let mut lu = BandLu::new(&ordering);
+    lu.factor_i_minus_gamma_p(mdp.gamma(), row_start, cols, p_values);
+    let mut x = start.to_vec();
+    lu.solve_transpose(&mut x, &mut Vec::new());
+    x
+}
+
+/// mu = sum_s D(s) sum_a pi(a|s) phi(s, a) for a visitation D.
+pub fn features_from_visitation(mdp: &Mdp, policy: &[f64], visitation: &[f64]) -> Vec<f64> {
+    let d = mdp.n_features();
+    let mut mu = vec![0.0; d];
+    if let Some(phi) = mdp.state_features() {
+        let flat = phi.as_slice().expect("state features are standard layout");
+        for (row, &w) in flat.chunks_exact(d).zip(visitation) {
+            if w != 0.0 {
+                for (m, x) in mu.iter_mut().zip(row) {
+                    *m += w * x;
+                }
+            }
+        }
+        return mu;
+    }
+    let n_a = mdp.n_actions();
+    let flat = mdp.features().as_slice().expect("features are standard layout");
+    for (s, &w) in visitation.iter().enumerate() {
+        if w == 0.0 {
+            continue;
+        }
+        for a in 0..n_a {
+            let c = w * policy[s * n_a + a];
+            if c == 0.0 {
+                continue;
+            }
+            let row = &flat[(s * n_a + a) * d..(s * n_a + a + 1) * d];
+            for (m, x) in mu.iter_mut().zip(row) {
+                *m += c * x;
+            }
+        }
+    }
+    mu
+}
+
+/// Exact feature expectation of `policy` (`[S * A]`) from `start`.
+pub fn feature_expectation(mdp: &Mdp, policy: &[f64], start: &[f64], horizon: Horizon) -> Vec<f64> {
+    let mut p = vec![0.0; mdp.policy_pattern().1.len()];
+    fill_policy_matrix(mdp, policy, &mut p);
+    let visits = match horizon {
+        Horizon::Finite(h) => visitation_finite(mdp, &p, &[start], h).remove(0),
+        Horizon::Infinite => visitation_infinite(mdp, &p, start),
+    };
+    features_from_visitation(mdp, policy, &visits)
+}
+
+/// Empirical mu_xi = sum_t gamma^t phi(s_t, a_t) of one trajectory.
+pub fn trajectory_features(mdp: &Mdp, trajectory: &Trajectory) -> Vec<f64> {
+    let d = mdp.n_features();
+    let phi = mdp.features();
+    let mut mu = vec![0.0; d];
+    let mut g = 1.0;
+    for &(s, a) in &trajectory.steps {
+        for (k, m) in mu.iter_mut().enumerate() {
+            *m += g * phi[[s, a, k]];
+        }
+        g *= mdp.gamma();
+    }
+    mu
+}
+
+/// mu_Xi: the mean of mu_xi over a set (zero vector for an empty set).
+pub fn mean_features<'a>(mdp: &Mdp, trajectories: impl IntoIterator<Item = &'a Trajectory>) -> Vec<f64> {
+    let mut mu = vec![0.0; mdp.n_features()];
+    let mut n = 0usize;
+    for t in trajectories {
+        for (m, x) in mu.iter_mut().zip(trajectory_features(mdp, t)) {
+            *m += x;
+        }
+        n += 1;
+    }
+    if n > 0 {
+        mu.iter_mut().for_each(|m| *m /= n as f64);
+    }
+    mu
+}
+
+/// Monte-Carlo feature expectation: the mean mu_xi of `n_rollouts` trajectories of `policy`,
+/// starts drawn from `start`.
+pub fn feature_expectation_mc(
+    mdp: &Mdp,
+    policy: &[f64],
+    start: &[f64],
+    horizon: Horizon,
+    n_rollouts: usize,
+    rng: &mut impl Rng,
+) -> Vec<f64> {
+    let steps = horizon.sampled_steps(mdp.gamma());
+    let mut mu = vec![0.0; mdp.n_features()];
+    for _ in 0..n_rollouts {
+        let s0 = sample_categorical(start, rng);
+        let traj = sample_trajectory(mdp, policy, s0, steps, 0.0, rng);
+        for (m, x) in mu.iter_mut().zip(trajectory_features(mdp, &traj)) {
+            *m += x;
+        }
+    }
+    mu.iter_mut().for_each(|m| *m /= n_rollouts.max(1) as f64);
+    mu
+}
+
+/// mu from every start state at once, `[S * d]` row-major: the backward recursion
+/// M_{k+1}(s) = phi_pi(s) + gamma sum_s' P_pi(s, s') M_k(s'), M_0 = 0, run for `horizon` steps.
+pub fn features_from_each_start(mdp: &Mdp, policy: &[f64], p_values: &[f64], horizon: usize) -> Vec<f64> {
+    let (n, n_a, d) = (mdp.n_states(), mdp.n_actions(), mdp.n_features());
+    let mut phi_pi = vec![0.0; n * d];
+    if let Some(phi) = mdp.state_features() {
+        phi_pi.copy_from_slice(phi.as_slice().expect("state features are standard layout"));
+    } else {
+        let flat = mdp.features().as_slice().expect("features are standard layout");
+        for s in 0..n {
+            for a in 0..n_a {
+                let p = policy[s * n_a + a];
+                if p != 0.0 {
+                    let row = &flat[(s * n_a + a) * d..(s * n_a + a + 1) * d];
+                    for (o, x) in phi_pi[s * d..(s + 1) * d].iter_mut().zip(row) {
+                        *o += p * x;
+                    }
+                }
+            }
+        }
+    }
+    let (row_start, cols) = mdp.policy_pattern();
+    let gamma = mdp.gamma();
+    let mut m = vec![0.0; n * d];
+    let mut next = vec![0.0; n * d];
+    for _ in 0..horizon {
+        next.copy_from_slice(&phi_pi);
+        for s in 0..n {
+            let out = &mut next[s * d..(s + 1) * d];
+            for e in row_start[s]..row_start[s + 1] {
+                let c = gamma * p_values[e];
+                for (o, x) in out.iter_mut().zip(&m[cols[e] * d..(cols[e] + 1) * d]) {
+                    *o += c * x;
+                }
+            }
+        }
+        std::mem::swap(&mut m, &mut next);
+    }
+    m
+}

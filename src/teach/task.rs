@@ -1,0 +1,65 @@
+//! A teaching task: an environment with its true reward, the expert's optimal policy, and the
+//! pool of expert demonstrations the teacher orders (or the self-paced learner picks from).
+
+use rand::Rng;
+
+use crate::irl::occupancy::{Horizon, feature_expectation, trajectory_features};
+use crate::irl::sample::sample_trajectory;
+use crate::irl::{DeterministicPolicy, IrlError, SoftSolver, SoftVi, optimal_policy};
+use crate::mdp::{Mdp, Trajectory};
+
+/// An MDP with a true reward and the expert's pool of demonstrations.
+#[derive(Debug, Clone)]
+pub struct Task {
+    pub mdp: Mdp,
+    pub true_weights: Vec<f64>,
+    /// Length of every demonstration; also the horizon of the learner's feature expectations.
+    pub horizon: usize,
+    pub demos: Vec<Trajectory>,
+    /// mu_xi of each demonstration.
+    pub demo_features: Vec<Vec<f64>>,
+    /// The expert's optimal (hard) policy under w*.
+    pub expert: DeterministicPolicy,
+    /// mu_pi* of the optimal policy from the MDP's start distribution (the demonstrations'
+    /// starts) over the horizon: the target of both error metrics.
+    pub expert_features: Vec<f64>,
+    /// sum_t log pi_w*(a_t|s_t) of each demonstration under the soft policy of w* (P-CIRL).
+    pub demo_log_prob: Vec<f64>,
+    /// <w*, mu_xi> of each demonstration (R-CIRL).
+    pub demo_reward: Vec<f64>,
+}
+
+impl Task {
+    /// Build a task: the expert's optimal policy by hard value iteration, one demonstration of
+    /// `horizon` steps from each of `starts`, with a fraction `random_action_prob` of random
+    /// actions (suboptimal demonstrations), sampled with `rng`.
+    pub fn new(
+        mdp: Mdp,
+        true_weights: Vec<f64>,
+        starts: &[usize],
+        horizon: usize,
+        random_action_prob: f64,
+        soft_vi: SoftVi,
+        rng: &mut impl Rng,
+    ) -> Result<Task, IrlError> {
+        let reward = mdp.reward(&true_weights);
+        let expert = optimal_policy(&mdp, &reward, soft_vi)?;
+        let table = expert.to_table(mdp.n_actions());
+        let demos: Vec<Trajectory> =
+            starts.iter().map(|&s| sample_trajectory(&mdp, &table, s, horizon, random_action_prob, rng)).collect();
+        let demo_features: Vec<Vec<f64>> = demos.iter().map(|d| trajectory_features(&mdp, d)).collect();
+        let expert_features = feature_expectation(&mdp, &table, mdp.start(), Horizon::Finite(horizon));
+        let mut solver = SoftSolver::new(&mdp, soft_vi);
+        solver.solve(&reward)?;
+        let log_pi = solver.log_policy();
+        let n_a = mdp.n_actions();
+        let demo_log_prob = demos.iter().map(|d| d.steps.iter().map(|&(s, a)| log_pi[s * n_a + a]).sum()).collect();
+        let demo_reward =
+            demo_features.iter().map(|mu| mu.iter().zip(&true_weights).map(|(x, w)| x * w).sum()).collect();
+        Ok(Task { mdp, true_weights, horizon, demos, demo_features, expert, expert_features, demo_log_prob, demo_reward })
+    }
+
+    pub fn n_demos(&self) -> usize {
+        self.demos.len()
+    }
+}

@@ -1,0 +1,8 @@
+//! Integration tests, one binary with a module per topic.
+
+mod common;
+mod determinism;
+mod irl;
+mod mdp;
+mod teach;
+mod cli;
