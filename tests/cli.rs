@@ -2,7 +2,10 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn ilirl(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ilirl")).args(args).output().expect("the binary runs")
+    Command::new(env!("CARGO_BIN_EXE_ilirl"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
 }
 
 fn stderr(o: &Output) -> String {
@@ -22,13 +25,19 @@ fn export_then_solve_gives_a_policy_and_feature_expectation() {
     let policy = v["policy"].as_array().unwrap();
     assert_eq!(policy.len(), 81);
     for row in policy {
-        let total: f64 = row.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).sum();
+        let total: f64 = row
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .sum();
         assert!((total - 1.0).abs() < 1e-12);
     }
     assert_eq!(v["feature_expectation"].as_array().unwrap().len(), 81);
     assert_eq!(v["value"].as_array().unwrap().len(), 81);
     // The exported file carries its demonstrations and true weights.
-    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
     assert_eq!(doc["demonstrations"].as_array().unwrap().len(), 81);
     assert_eq!(doc["true_weights"].as_array().unwrap().len(), 81);
 }
@@ -41,10 +50,28 @@ fn bad_files_and_parameters_exit_2_with_a_message() {
     let b = bad.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["mdp", "solve", b, "--weights", "1"], "bad.json"),
-        (vec!["mdp", "solve", "/nonexistent/x.json", "--weights", "1"], "cannot read"),
-        (vec!["experiment", "--strategies", "random,greedy", "--seeds", "2"], "unknown strategy \"greedy\""),
-        (vec!["experiment", "--strategies", "spirl--0.1", "--seeds", "2"], "lambda step"),
-        (vec!["experiment", "--slip", "1.5", "--seeds", "2"], "--slip must be a probability"),
+        (
+            vec!["mdp", "solve", "/nonexistent/x.json", "--weights", "1"],
+            "cannot read",
+        ),
+        (
+            vec![
+                "experiment",
+                "--strategies",
+                "random,greedy",
+                "--seeds",
+                "2",
+            ],
+            "unknown strategy \"greedy\"",
+        ),
+        (
+            vec!["experiment", "--strategies", "spirl--0.1", "--seeds", "2"],
+            "lambda step",
+        ),
+        (
+            vec!["experiment", "--slip", "1.5", "--seeds", "2"],
+            "--slip must be a probability",
+        ),
         (vec!["experiment", "--seeds", "4000000000"], "GiB"),
         (vec!["experiment", "--env", "grid9"], "unknown environment"),
         (vec!["experiment", "--mc-rollouts", "0"], "--mc-rollouts"),
@@ -52,7 +79,11 @@ fn bad_files_and_parameters_exit_2_with_a_message() {
     for (args, needle) in cases {
         let out = ilirl(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
-        assert!(stderr(&out).contains(needle), "{args:?}: expected {needle:?} in {}", stderr(&out));
+        assert!(
+            stderr(&out).contains(needle),
+            "{args:?}: expected {needle:?} in {}",
+            stderr(&out)
+        );
         assert!(!stderr(&out).contains("panicked"), "{args:?}");
     }
 }
@@ -62,29 +93,59 @@ fn experiment_writes_its_summary_atomically() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("out").join("s.json");
     let p = path.to_str().unwrap();
-    let out = ilirl(&["experiment", "--env", "hanoi", "--strategies", "random,r-cirl,batch,spirl-1", "--seeds", "4", "--summary", p]);
+    let out = ilirl(&[
+        "experiment",
+        "--env",
+        "hanoi",
+        "--strategies",
+        "random,r-cirl,batch,spirl-1",
+        "--seeds",
+        "4",
+        "--summary",
+        p,
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("| r-cirl |"), "{text}");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let s = &v["experiments"][0]["strategies"];
     assert_eq!(s[1]["strategy"], "r-cirl");
     assert_eq!(s[1]["baseline"], "random");
     assert!(s[1]["p_value"].as_f64().is_some());
     assert_eq!(s[3]["baseline"], "batch");
-    assert_eq!(s[0]["feature_error_curve_mean"].as_array().unwrap().len(), 82);
-    let leftovers: Vec<_> = std::fs::read_dir(path.parent().unwrap()).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(leftovers.len(), 1, "no temporary file is left: {leftovers:?}");
+    assert_eq!(
+        s[0]["feature_error_curve_mean"].as_array().unwrap().len(),
+        82
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(path.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        leftovers.len(),
+        1,
+        "no temporary file is left: {leftovers:?}"
+    );
     assert!(Path::new(&path).exists());
 }
 
 #[test]
 fn every_subcommand_has_help_with_an_example() {
-    for sub in [vec!["experiment"], vec!["paper"], vec!["mdp", "export"], vec!["mdp", "solve"], vec!["bench"]] {
+    for sub in [
+        vec!["experiment"],
+        vec!["paper"],
+        vec!["mdp", "export"],
+        vec!["mdp", "solve"],
+        vec!["bench"],
+    ] {
         let mut args = sub.clone();
         args.push("--help");
         let out = ilirl(&args);
         assert!(out.status.success());
-        assert!(String::from_utf8_lossy(&out.stdout).contains("Example:"), "{sub:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains("Example:"),
+            "{sub:?}"
+        );
     }
 }

@@ -27,7 +27,16 @@ pub fn random_mdp(seed: u64, n: usize, a: usize, d: usize, gamma: f64) -> Mdp {
     let mut start: Vec<f64> = (0..n).map(|_| rng.gen_range(0.0..1.0)).collect();
     let total: f64 = start.iter().sum();
     start.iter_mut().for_each(|x| *x /= total);
-    MdpBuilder { n_states: n, n_actions: a, gamma, features, transitions, start }.build().expect("valid random MDP")
+    MdpBuilder {
+        n_states: n,
+        n_actions: a,
+        gamma,
+        features,
+        transitions,
+        start,
+    }
+    .build()
+    .expect("valid random MDP")
 }
 
 pub fn random_weights(seed: u64, d: usize) -> Vec<f64> {
@@ -39,7 +48,9 @@ pub fn random_weights(seed: u64, d: usize) -> Vec<f64> {
 pub fn dense_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
     let n = b.len();
     for k in 0..n {
-        let p = (k..n).max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs())).unwrap();
+        let p = (k..n)
+            .max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))
+            .unwrap();
         a.swap(k, p);
         b.swap(k, p);
         for i in k + 1..n {

@@ -3,17 +3,24 @@ use ilirl::experiment::{ExperimentParams, run};
 
 fn run_with_threads(threads: usize, params: ExperimentParams) -> String {
     let e = params.check().unwrap();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     let result = pool.install(|| run(&e, &|| ())).unwrap();
     // Debug formatting of f64 is exact (shortest round-trip), so equal strings mean equal bits.
-    format!("{:?}", result.runs)
-        + &serde_json::to_string(&summarise(&result)).unwrap()
+    format!("{:?}", result.runs) + &serde_json::to_string(&summarise(&result)).unwrap()
 }
 
 #[test]
 fn same_seed_same_bits_at_any_thread_count() {
     let params = ExperimentParams {
-        strategies: vec!["random".into(), "p-cirl".into(), "spirl-0.1".into(), "batch".into()],
+        strategies: vec![
+            "random".into(),
+            "p-cirl".into(),
+            "spirl-0.1".into(),
+            "batch".into(),
+        ],
         seeds: 6,
         seed: 42,
         slip: 0.2,

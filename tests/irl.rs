@@ -10,13 +10,23 @@ use ilirl::mdp::{grid, hanoi};
 use crate::common::{dense_solve, random_mdp, random_weights};
 
 fn params(tol: f64, method: SoftMethod) -> ilirl::irl::SoftVi {
-    SoftViParams { tol, max_iter: 100_000, method }.check().unwrap()
+    SoftViParams {
+        tol,
+        max_iter: 100_000,
+        method,
+    }
+    .check()
+    .unwrap()
 }
 
 #[test]
 fn soft_policies_are_distributions_and_both_methods_agree() {
     for seed in 0..40 {
-        let (n, a, d) = (3 + (seed as usize % 9), 1 + (seed as usize % 4), 1 + (seed as usize % 5));
+        let (n, a, d) = (
+            3 + (seed as usize % 9),
+            1 + (seed as usize % 4),
+            1 + (seed as usize % 5),
+        );
         let gamma = [0.5, 0.9, 0.95][seed as usize % 3];
         let mdp = random_mdp(seed, n, a, d, gamma);
         let w: Vec<f64> = random_weights(seed, d).iter().map(|x| x * 3.0).collect();
@@ -28,7 +38,10 @@ fn soft_policies_are_distributions_and_both_methods_agree() {
         for s in 0..n {
             let row = &newton.policy()[s * a..(s + 1) * a];
             let total: f64 = row.iter().sum();
-            assert!((total - 1.0).abs() < 1e-12, "seed {seed}: row {s} sums to {total}");
+            assert!(
+                (total - 1.0).abs() < 1e-12,
+                "seed {seed}: row {s} sums to {total}"
+            );
             for b in 0..a {
                 if !mdp.is_available(s, b) {
                     assert_eq!(row[b], 0.0);
@@ -38,12 +51,18 @@ fn soft_policies_are_distributions_and_both_methods_agree() {
             // The soft Bellman equation holds, computed here independently.
             let mut terms = Vec::new();
             for b in mdp.available_actions(s) {
-                let ev: f64 = mdp.transitions(s, b).map(|(t, p)| p * newton.value()[t]).sum();
+                let ev: f64 = mdp
+                    .transitions(s, b)
+                    .map(|(t, p)| p * newton.value()[t])
+                    .sum();
                 terms.push(r[s * a + b] + gamma * ev);
             }
             let m = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let v = m + terms.iter().map(|q| (q - m).exp()).sum::<f64>().ln();
-            assert!((v - newton.value()[s]).abs() < 1e-10, "seed {seed}: Bellman residual at {s}");
+            assert!(
+                (v - newton.value()[s]).abs() < 1e-10,
+                "seed {seed}: Bellman residual at {s}"
+            );
         }
         for (p, q) in newton.policy().iter().zip(sweeps.policy()) {
             assert!((p - q).abs() < 1e-10);
@@ -57,7 +76,9 @@ fn warm_started_solves_match_cold_ones() {
     let mut warm = SoftSolver::new(&mdp, params(1e-11, SoftMethod::Newton));
     let mut w = random_weights(3, 5);
     for t in 1..30 {
-        w.iter_mut().enumerate().for_each(|(k, x)| *x += ((k + t) as f64).sin() / t as f64);
+        w.iter_mut()
+            .enumerate()
+            .for_each(|(k, x)| *x += ((k + t) as f64).sin() / t as f64);
         let r = mdp.reward(&w);
         warm.solve(&r).unwrap();
         let mut cold = SoftSolver::new(&mdp, params(1e-11, SoftMethod::Sweeps));
@@ -71,10 +92,26 @@ fn warm_started_solves_match_cold_ones() {
 #[test]
 fn not_converging_is_an_error() {
     let mdp = random_mdp(1, 10, 3, 2, 0.99);
-    let mut s = SoftSolver::new(&mdp, SoftViParams { tol: 1e-12, max_iter: 3, method: SoftMethod::Sweeps }.check().unwrap());
+    let mut s = SoftSolver::new(
+        &mdp,
+        SoftViParams {
+            tol: 1e-12,
+            max_iter: 3,
+            method: SoftMethod::Sweeps,
+        }
+        .check()
+        .unwrap(),
+    );
     let err = s.solve(&mdp.reward(&[1.0, -1.0])).unwrap_err();
     assert!(err.to_string().contains("did not converge"), "{err}");
-    assert!(SoftViParams { tol: -1.0, ..Default::default() }.check().is_err());
+    assert!(
+        SoftViParams {
+            tol: -1.0,
+            ..Default::default()
+        }
+        .check()
+        .is_err()
+    );
 }
 
 #[test]
@@ -89,8 +126,13 @@ fn occupancy_mass_is_discounted_horizon() {
         let inf: f64 = visitation_infinite(&mdp, &p, mdp.start()).iter().sum();
         assert!((inf - 1.0 / (1.0 - gamma)).abs() < 1e-10, "{inf}");
         let h = 7;
-        let fin: f64 = visitation_finite(&mdp, &p, &[mdp.start()], h)[0].iter().sum();
-        assert!((fin - (1.0 - gamma.powi(h as i32)) / (1.0 - gamma)).abs() < 1e-12, "{fin}");
+        let fin: f64 = visitation_finite(&mdp, &p, &[mdp.start()], h)[0]
+            .iter()
+            .sum();
+        assert!(
+            (fin - (1.0 - gamma.powi(h as i32)) / (1.0 - gamma)).abs() < 1e-12,
+            "{fin}"
+        );
     }
 }
 
@@ -136,7 +178,15 @@ fn finite_horizon_feature_expectation_matches_enumeration() {
     solver.solve(&mdp.reward(&random_weights(11, d))).unwrap();
     let pi = solver.policy().to_vec();
     // Sum over every (s_0, a_0, ..., s_{H-1}, a_{H-1}) path by recursion.
-    fn walk(mdp: &ilirl::mdp::Mdp, pi: &[f64], s: usize, t: usize, h: usize, prob: f64, out: &mut [f64]) {
+    fn walk(
+        mdp: &ilirl::mdp::Mdp,
+        pi: &[f64],
+        s: usize,
+        t: usize,
+        h: usize,
+        prob: f64,
+        out: &mut [f64],
+    ) {
         if t == h {
             return;
         }
@@ -193,18 +243,35 @@ fn maxent_gradient_vanishes_for_demonstrations_of_the_learners_own_policy() {
         .collect();
     let mu_demos = mean_features(&mdp, &demos);
     let mu_pi = feature_expectation(&mdp, &pi, mdp.start(), Horizon::Finite(h));
-    let grad: f64 = mu_demos.iter().zip(&mu_pi).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let grad: f64 = mu_demos
+        .iter()
+        .zip(&mu_pi)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
     // Features are in [-1, 1] and sum_t gamma^t < 6.6: the Monte-Carlo error is ~6.6/sqrt(n).
     assert!(grad < 4.0 * 6.6 / (n as f64).sqrt(), "gradient norm {grad}");
     // Demonstrations of another policy give a clearly non-zero gradient.
     let mut other = SoftSolver::new(&mdp, params(1e-12, SoftMethod::Newton));
-    other.solve(&mdp.reward(&w.iter().map(|x| -5.0 * x).collect::<Vec<_>>())).unwrap();
+    other
+        .solve(&mdp.reward(&w.iter().map(|x| -5.0 * x).collect::<Vec<_>>()))
+        .unwrap();
     let mu_other = feature_expectation(&mdp, other.policy(), mdp.start(), Horizon::Finite(h));
-    let off: f64 = mu_other.iter().zip(&mu_pi).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let off: f64 = mu_other
+        .iter()
+        .zip(&mu_pi)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
     assert!(off > 10.0 * grad, "{off} vs {grad}");
     // And the Monte-Carlo estimator agrees with the exact one.
     let mc = feature_expectation_mc(&mdp, &pi, mdp.start(), Horizon::Finite(h), 20_000, &mut rng);
-    let err: f64 = mc.iter().zip(&mu_pi).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let err: f64 = mc
+        .iter()
+        .zip(&mu_pi)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
     assert!(err < 4.0 * 6.6 / (20_000f64).sqrt(), "MC error {err}");
 }
 

@@ -1,8 +1,8 @@
 //! Integration tests, one binary with a module per topic.
 
+mod cli;
 mod common;
 mod determinism;
 mod irl;
 mod mdp;
 mod teach;
-mod cli;

@@ -25,12 +25,24 @@ fn bad_files_get_one_clear_error() {
     let cases = [
         (ok.replace("0.9", "1.5"), "gamma"),
         (ok.replace("[0,0,1,1.0]", "[0,0,1,0.5]"), "sum to 0.5"),
-        (ok.replace("[0,0,1,1.0]", "[0,0,7,1.0]"), "next state out of range"),
-        (ok.replace("[[0.0]]]", "[[0.0, 1.0]]]"), "features[1][0] has 2 entries"),
-        (ok.replace("\"start\":[1.0,0.0]", "\"start\":[1.0]"), "start distribution has 1 entries"),
+        (
+            ok.replace("[0,0,1,1.0]", "[0,0,7,1.0]"),
+            "next state out of range",
+        ),
+        (
+            ok.replace("[[0.0]]]", "[[0.0, 1.0]]]"),
+            "features[1][0] has 2 entries",
+        ),
+        (
+            ok.replace("\"start\":[1.0,0.0]", "\"start\":[1.0]"),
+            "start distribution has 1 entries",
+        ),
         (ok.replace("[0,0,1,1.0]", "[0,0,-1,1.0]"), "invalid value"),
         ("not json".to_string(), "not a valid MDP JSON"),
-        (ok.replace("[1,0,0,1.0]", "[0,0,0,0.0]"), "state 1 has no available action"),
+        (
+            ok.replace("[1,0,0,1.0]", "[0,0,0,0.0]"),
+            "state 1 has no available action",
+        ),
     ];
     for (text, needle) in cases {
         let err = mdp_json::parse(&text).unwrap_err().to_string();
@@ -63,6 +75,10 @@ fn paper_environments_have_the_stated_sizes() {
     let s = g.with_slip(0.2).unwrap();
     let row: Vec<_> = s.transitions(grid::state_of(5, 5), 0).collect();
     assert_eq!(row.len(), 5);
-    let up = row.iter().find(|(n, _)| *n == grid::state_of(4, 5)).unwrap().1;
+    let up = row
+        .iter()
+        .find(|(n, _)| *n == grid::state_of(4, 5))
+        .unwrap()
+        .1;
     assert!((up - (0.8 + 0.2 / 5.0)).abs() < 1e-12);
 }

@@ -5,7 +5,12 @@ use ilirl::teach::{FeatureEstimate, LearnerStart, Strategy, Teacher, TrainConfig
 
 fn config() -> TrainConfig {
     TrainConfig {
-        soft_vi: SoftViParams { tol: 1e-8, ..Default::default() }.check().unwrap(),
+        soft_vi: SoftViParams {
+            tol: 1e-8,
+            ..Default::default()
+        }
+        .check()
+        .unwrap(),
         estimate: FeatureEstimate::Exact,
         rate: LearningRate::InverseT,
         learner_start: LearnerStart::Minibatch,
@@ -29,7 +34,10 @@ fn curricula_order_by_reward_and_probability() {
     anti.reverse();
     assert_eq!(anti, r);
     // The goal's own demonstration has the highest reward.
-    assert_eq!(task.demos[r[0]].start_state(), Some(ilirl::mdp::hanoi::goal_state()));
+    assert_eq!(
+        task.demos[r[0]].start_state(),
+        Some(ilirl::mdp::hanoi::goal_state())
+    );
     let mut shuffled = Teacher::Random.order(&task, &mut rng);
     assert_ne!(shuffled, (0..81).collect::<Vec<_>>());
     shuffled.sort_unstable();
@@ -40,9 +48,24 @@ fn curricula_order_by_reward_and_probability() {
 fn every_strategy_uses_each_demonstration_once_and_logs_its_steps() {
     let task = build_task(EnvName::Hanoi, Variant::default(), config().soft_vi, 0).unwrap();
     let w0 = ilirl::experiment::run::initial_weights(0, 0, task.mdp.n_features());
-    for strategy in ["random", "r-cirl", "anti-p", "omniscient", "spirl-0.1", "batch"] {
+    for strategy in [
+        "random",
+        "r-cirl",
+        "anti-p",
+        "omniscient",
+        "spirl-0.1",
+        "batch",
+    ] {
         let s = Strategy::parse(strategy).unwrap();
-        let h = train(&task, s, w0.clone(), &config(), &mut seed::stream(0, "o", 0), &mut seed::stream(0, "r", 0)).unwrap();
+        let h = train(
+            &task,
+            s,
+            w0.clone(),
+            &config(),
+            &mut seed::stream(0, "o", 0),
+            &mut seed::stream(0, "r", 0),
+        )
+        .unwrap();
         assert_eq!(h.feature_error.len(), h.taken.len() + 1, "{strategy}");
         assert_eq!(h.reward_error.len(), h.feature_error.len());
         if s == Strategy::Batch {
@@ -54,7 +77,10 @@ fn every_strategy_uses_each_demonstration_once_and_logs_its_steps() {
         assert_eq!(used, (0..task.n_demos()).collect::<Vec<_>>(), "{strategy}");
         if let Strategy::SelfPaced { .. } = s {
             assert_eq!(h.lambda.len(), h.taken.len());
-            assert!(h.lambda.windows(2).all(|l| l[0] <= l[1]), "lambda never shrinks");
+            assert!(
+                h.lambda.windows(2).all(|l| l[0] <= l[1]),
+                "lambda never shrinks"
+            );
         } else {
             assert!(h.taken.iter().all(|b| b.len() == 1));
         }
@@ -66,8 +92,15 @@ fn learning_reduces_the_error_on_every_environment() {
     for env in EnvName::ALL {
         let task = build_task(env, Variant::default(), config().soft_vi, 0).unwrap();
         let w0 = ilirl::experiment::run::initial_weights(0, 1, task.mdp.n_features());
-        let h = train(&task, Strategy::Batch, w0, &config(), &mut seed::stream(0, "o", 0), &mut seed::stream(0, "r", 0))
-            .unwrap();
+        let h = train(
+            &task,
+            Strategy::Batch,
+            w0,
+            &config(),
+            &mut seed::stream(0, "o", 0),
+            &mut seed::stream(0, "r", 0),
+        )
+        .unwrap();
         let (first, last) = (h.feature_error[0], *h.feature_error.last().unwrap());
         assert!(last < 0.7 * first, "{}: {first} -> {last}", env.name());
     }
@@ -77,9 +110,32 @@ fn learning_reduces_the_error_on_every_environment() {
 fn suboptimal_and_slip_variants_change_the_demonstrations() {
     let sv = config().soft_vi;
     let clean = build_task(EnvName::Grid3, Variant::default(), sv, 0).unwrap();
-    let noisy = build_task(EnvName::Grid3, Variant { suboptimal: 0.3, slip: 0.0 }, sv, 0).unwrap();
-    let slip = build_task(EnvName::Grid3, Variant { suboptimal: 0.0, slip: 0.2 }, sv, 0).unwrap();
-    let differing = clean.demos.iter().zip(&noisy.demos).filter(|(a, b)| a != b).count();
+    let noisy = build_task(
+        EnvName::Grid3,
+        Variant {
+            suboptimal: 0.3,
+            slip: 0.0,
+        },
+        sv,
+        0,
+    )
+    .unwrap();
+    let slip = build_task(
+        EnvName::Grid3,
+        Variant {
+            suboptimal: 0.0,
+            slip: 0.2,
+        },
+        sv,
+        0,
+    )
+    .unwrap();
+    let differing = clean
+        .demos
+        .iter()
+        .zip(&noisy.demos)
+        .filter(|(a, b)| a != b)
+        .count();
     assert!(differing > 50, "{differing} of 100 demonstrations changed");
     // The error target is the optimal policy, not the noisy demonstrations.
     assert_eq!(clean.expert_features, noisy.expert_features);

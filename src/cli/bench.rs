@@ -32,8 +32,15 @@ fn time<T>(n: usize, mut f: impl FnMut(usize) -> T) -> f64 {
 impl BenchArgs {
     pub fn run(self) -> anyhow::Result<()> {
         let runs = self.runs.max(1);
-        let soft_vi = SoftViParams { tol: DEFAULT_TOL, ..SoftViParams::default() }.check()?;
-        println!("ilirl bench ({} runs each, tolerance {DEFAULT_TOL:e}, one thread)", runs);
+        let soft_vi = SoftViParams {
+            tol: DEFAULT_TOL,
+            ..SoftViParams::default()
+        }
+        .check()?;
+        println!(
+            "ilirl bench ({} runs each, tolerance {DEFAULT_TOL:e}, one thread)",
+            runs
+        );
         for env in [EnvName::Grid1, EnvName::Hanoi] {
             let task = build_task(env, Variant::default(), soft_vi, 0)?;
             let mdp = &task.mdp;
@@ -41,7 +48,9 @@ impl BenchArgs {
             let mut solver = SoftSolver::new(mdp, soft_vi);
             let cold = time(runs, |i| {
                 solver.reset();
-                solver.solve(&mdp.reward(&initial_weights(0, i, d))).map(|_| ())
+                solver
+                    .solve(&mdp.reward(&initial_weights(0, i, d)))
+                    .map(|_| ())
             });
             println!("{:6} cold soft VI: {:8.3} ms", env.name(), cold * 1e3);
             for start in [LearnerStart::Minibatch, LearnerStart::Global] {
@@ -52,8 +61,13 @@ impl BenchArgs {
                     learner_start: start,
                     keep_weights: false,
                 };
-                for strategy in [Strategy::Teacher(Teacher::Random), Strategy::Batch, Strategy::SelfPaced { lambda_step: 0.01 }] {
+                for strategy in [
+                    Strategy::Teacher(Teacher::Random),
+                    Strategy::Batch,
+                    Strategy::SelfPaced { lambda_step: 0.01 },
+                ] {
                     let mut steps = 0usize;
+                    let mut work = (0usize, 0usize);
                     let per_run = time(runs, |i| {
                         let h = train(
                             &task,
@@ -64,16 +78,22 @@ impl BenchArgs {
                             &mut seed::stream(0, "rollouts", i as u64),
                         );
                         steps += h.as_ref().map_or(0, |h| h.taken.len());
+                        if let Ok(h) = &h {
+                            work.0 += h.solver_work.bellman_evaluations;
+                            work.1 += h.solver_work.factorisations;
+                        }
                         h.map(|_| ())
                     });
                     println!(
-                        "{:6} online run, {:10} learner start {:9}: {:8.3} ms/run ({:.1} steps, {:6.1} us/step)",
+                        "{:6} online run, {:10} learner start {:9}: {:8.3} ms/run ({:.1} steps, {:6.1} us/step, {:.1} Bellman evaluations and {:.2} factorisations per solve)",
                         env.name(),
                         strategy.name(),
                         format!("{start:?}").to_lowercase(),
                         per_run * 1e3,
                         steps as f64 / runs as f64,
-                        per_run * 1e6 / (steps as f64 / runs as f64).max(1.0)
+                        per_run * 1e6 / (steps as f64 / runs as f64).max(1.0),
+                        work.0 as f64 / (steps + runs) as f64,
+                        work.1 as f64 / (steps + runs) as f64,
                     );
                 }
             }

@@ -73,7 +73,11 @@ impl ExperimentArgs {
         bar.finish_and_clear();
         let summary = summarise(&result);
         print!("{}", render(&summary));
-        eprintln!("{} training runs in {:.2} s", experiment.n_runs(), started.elapsed().as_secs_f64());
+        eprintln!(
+            "{} training runs in {:.2} s",
+            experiment.n_runs(),
+            started.elapsed().as_secs_f64()
+        );
         if let Some(path) = &self.summary {
             let doc = Summary {
                 ilirl_version: env!("CARGO_PKG_VERSION"),
@@ -98,14 +102,21 @@ pub fn render(s: &ExperimentSummary) -> String {
         s.suboptimal,
         s.slip,
         s.learner_start,
-        s.mc_rollouts.map(|n| format!(", {n} Monte-Carlo rollouts")).unwrap_or_default()
+        s.mc_rollouts
+            .map(|n| format!(", {n} Monte-Carlo rollouts"))
+            .unwrap_or_default()
     );
-    out.push_str("| strategy | steps | feature error | reward error | vs baseline (feature error) |\n");
+    out.push_str(
+        "| strategy | steps | feature error | reward error | vs baseline (feature error) |\n",
+    );
     out.push_str("|---|---|---|---|---|\n");
     for x in &s.strategies {
         let test = match (&x.baseline, x.feature_test) {
             (Some(b), Some(t)) => {
-                format!("{b}: {:+.4} [{:+.4}, {:+.4}], p={:.2e}", t.mean_diff, t.ci95_low, t.ci95_high, t.p_value)
+                format!(
+                    "{b}: {:+.4} [{:+.4}, {:+.4}], p={:.2e}",
+                    t.mean_diff, t.ci95_low, t.ci95_high, t.p_value
+                )
             }
             _ => "-".into(),
         };

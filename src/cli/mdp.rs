@@ -58,12 +58,22 @@ impl ExportArgs {
     fn run(self) -> anyhow::Result<()> {
         let env = EnvName::parse(&self.env)?;
         let task = build_task(env, Variant::default(), SoftViParams::default().check()?, 0)?;
-        let doc = mdp_json::to_json(&task.mdp, Horizon::Finite(task.horizon), Some(&task.true_weights), &task.demos);
+        let doc = mdp_json::to_json(
+            &task.mdp,
+            Horizon::Finite(task.horizon),
+            Some(&task.true_weights),
+            &task.demos,
+        );
         let text = serde_json::to_string(&doc)?;
         match &self.out {
             Some(path) => {
                 atomic::write_bytes(path, text.as_bytes())?;
-                eprintln!("wrote {} ({} states, {} actions)", path.display(), doc.n_states, doc.n_actions);
+                eprintln!(
+                    "wrote {} ({} states, {} actions)",
+                    path.display(),
+                    doc.n_states,
+                    doc.n_actions
+                );
             }
             None => println!("{text}"),
         }
@@ -81,7 +91,8 @@ struct Solution {
 impl SolveArgs {
     fn run(self) -> anyhow::Result<()> {
         let name = self.file.display().to_string();
-        let text = std::fs::read_to_string(&self.file).with_context(|| format!("{name}: cannot read"))?;
+        let text =
+            std::fs::read_to_string(&self.file).with_context(|| format!("{name}: cannot read"))?;
         let file = mdp_json::parse(&text).with_context(|| format!("{name}: bad MDP file"))?;
         let mdp = &file.mdp;
         let weights = match (self.weights, &file.true_weights) {
@@ -90,7 +101,11 @@ impl SolveArgs {
             (None, None) => bail!("{name} has no true_weights; pass --weights w1,w2,..."),
         };
         if weights.len() != mdp.n_features() {
-            bail!("--weights has {} entries, {name} has {} features", weights.len(), mdp.n_features());
+            bail!(
+                "--weights has {} entries, {name} has {} features",
+                weights.len(),
+                mdp.n_features()
+            );
         }
         if let Some(i) = weights.iter().position(|w| !w.is_finite()) {
             bail!("--weights entry {i} is not finite");
@@ -100,9 +115,15 @@ impl SolveArgs {
         }
         // |d log pi| <= 2 * value error <= 2 * residual / (1 - gamma), and pi <= 1.
         let residual_tol = self.tol * (1.0 - mdp.gamma()) / 2.0;
-        let params = SoftViParams { tol: residual_tol, ..SoftViParams::default() }.check()?;
+        let params = SoftViParams {
+            tol: residual_tol,
+            ..SoftViParams::default()
+        }
+        .check()?;
         let mut solver = SoftSolver::new(mdp, params);
-        solver.solve(&mdp.reward(&weights)).with_context(|| format!("{name}: solving"))?;
+        solver
+            .solve(&mdp.reward(&weights))
+            .with_context(|| format!("{name}: solving"))?;
         let n_a = mdp.n_actions();
         let policy = solver.policy();
         let mu = feature_expectation(mdp, policy, mdp.start(), file.horizon);

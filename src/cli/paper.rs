@@ -37,6 +37,9 @@ pub struct PaperArgs {
     /// Only these environments (comma-separated; default all).
     #[arg(long, value_delimiter = ',')]
     envs: Vec<String>,
+    /// Soft value iteration tolerance on ||B(V) - V||_inf.
+    #[arg(long, default_value_t = crate::experiment::run::DEFAULT_TOL)]
+    tol: f64,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -55,6 +58,7 @@ impl Default for PaperArgs {
             mc_slip: p.mc_slip,
             learner_start: p.learner_start,
             envs: Vec::new(),
+            tol: p.tol,
             threads: None,
             summary: None,
         }
@@ -70,10 +74,14 @@ impl PaperArgs {
             mc_slip: self.mc_slip,
             learner_start: self.learner_start,
             envs: self.envs,
-            ..PaperParams::default()
+            tol: self.tol,
         };
-        let experiments: Vec<Experiment> =
-            params.experiments().into_iter().map(|e| e.check()).collect::<anyhow::Result<_>>().context("paper settings")?;
+        let experiments: Vec<Experiment> = params
+            .experiments()
+            .into_iter()
+            .map(|e| e.check())
+            .collect::<anyhow::Result<_>>()
+            .context("paper settings")?;
         if experiments.is_empty() {
             anyhow::bail!("--envs selects no experiment; use grid1, grid2, grid3, hanoi");
         }
@@ -100,7 +108,12 @@ impl PaperArgs {
             self.threads.unwrap_or_else(rayon::current_num_threads)
         );
         if let Some(path) = &self.summary {
-            let doc = Summary { ilirl_version: env!("CARGO_PKG_VERSION"), seed: params.seed, seeds: params.seeds, experiments: summaries };
+            let doc = Summary {
+                ilirl_version: env!("CARGO_PKG_VERSION"),
+                seed: params.seed,
+                seeds: params.seeds,
+                experiments: summaries,
+            };
             atomic::write_bytes(path, &serde_json::to_vec_pretty(&doc)?)?;
             eprintln!("summary written to {}", path.display());
         }

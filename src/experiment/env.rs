@@ -18,7 +18,12 @@ pub enum EnvName {
 }
 
 impl EnvName {
-    pub const ALL: [EnvName; 4] = [EnvName::Grid1, EnvName::Grid2, EnvName::Grid3, EnvName::Hanoi];
+    pub const ALL: [EnvName; 4] = [
+        EnvName::Grid1,
+        EnvName::Grid2,
+        EnvName::Grid3,
+        EnvName::Hanoi,
+    ];
 
     pub fn parse(name: &str) -> anyhow::Result<EnvName> {
         Ok(match name {
@@ -26,7 +31,9 @@ impl EnvName {
             "grid2" => EnvName::Grid2,
             "grid3" => EnvName::Grid3,
             "hanoi" => EnvName::Hanoi,
-            _ => anyhow::bail!("unknown environment {name:?}; expected grid1, grid2, grid3 or hanoi"),
+            _ => {
+                anyhow::bail!("unknown environment {name:?}; expected grid1, grid2, grid3 or hanoi")
+            }
         })
     }
 
@@ -77,19 +84,50 @@ impl Variant {
         if self.slip > 0.0 {
             parts.push(format!("{}% random transitions", self.slip * 100.0));
         }
-        if parts.is_empty() { "optimal demonstrations".into() } else { parts.join(", ") }
+        if parts.is_empty() {
+            "optimal demonstrations".into()
+        } else {
+            parts.join(", ")
+        }
     }
 }
 
 /// Build the task of `env` in `variant`. The demonstrations are drawn from the stream "demos"
 /// of `seed` (they are deterministic unless the variant adds randomness).
-pub fn build_task(env: EnvName, variant: Variant, soft_vi: SoftVi, seed: u64) -> anyhow::Result<Task> {
+pub fn build_task(
+    env: EnvName,
+    variant: Variant,
+    soft_vi: SoftVi,
+    seed: u64,
+) -> anyhow::Result<Task> {
     let (mdp, w_star, starts, horizon) = match env.grid_map() {
-        Some(map) => (grid::gridworld()?, map.true_weights(), grid::demo_starts(), grid::HORIZON),
-        None => (hanoi::hanoi()?, hanoi::true_weights(), (0..hanoi::N_STATES).collect(), hanoi::HORIZON),
+        Some(map) => (
+            grid::gridworld()?,
+            map.true_weights(),
+            grid::demo_starts(),
+            grid::HORIZON,
+        ),
+        None => (
+            hanoi::hanoi()?,
+            hanoi::true_weights(),
+            (0..hanoi::N_STATES).collect(),
+            hanoi::HORIZON,
+        ),
     };
-    let mdp = if variant.slip > 0.0 { mdp.with_slip(variant.slip)? } else { mdp };
+    let mdp = if variant.slip > 0.0 {
+        mdp.with_slip(variant.slip)?
+    } else {
+        mdp
+    };
     let mut rng = seed::stream(seed, "demos", 0);
-    Task::new(mdp, w_star, &starts, horizon, variant.suboptimal, soft_vi, &mut rng)
-        .with_context(|| format!("building the {} task", env.name()))
+    Task::new(
+        mdp,
+        w_star,
+        &starts,
+        horizon,
+        variant.suboptimal,
+        soft_vi,
+        &mut rng,
+    )
+    .with_context(|| format!("building the {} task", env.name()))
 }

@@ -45,7 +45,11 @@ impl PaperParams {
     /// The experiments, in table order, as unchecked parameters.
     pub fn experiments(&self) -> Vec<ExperimentParams> {
         let wanted = |e: &str| self.envs.is_empty() || self.envs.iter().any(|x| x == e);
-        let strategies: Vec<String> = CIRL_STRATEGIES.iter().chain(&SPIRL_STRATEGIES).map(|s| s.to_string()).collect();
+        let strategies: Vec<String> = CIRL_STRATEGIES
+            .iter()
+            .chain(&SPIRL_STRATEGIES)
+            .map(|s| s.to_string())
+            .collect();
         let base = |env: &str| ExperimentParams {
             strategies: strategies.clone(),
             seeds: self.seeds,
@@ -54,12 +58,25 @@ impl PaperParams {
             learner_start: self.learner_start,
             ..ExperimentParams::new(env)
         };
-        let mut out: Vec<ExperimentParams> =
-            ["grid1", "grid2", "grid3", "hanoi"].into_iter().filter(|e| wanted(e)).map(base).collect();
+        let mut out: Vec<ExperimentParams> = ["grid1", "grid2", "grid3", "hanoi"]
+            .into_iter()
+            .filter(|e| wanted(e))
+            .map(base)
+            .collect();
         if wanted("grid3") {
-            out.push(ExperimentParams { suboptimal: 0.1, ..base("grid3") });
-            out.push(ExperimentParams { suboptimal: 0.3, ..base("grid3") });
-            out.push(ExperimentParams { slip: self.mc_slip, mc_rollouts: Some(self.mc_rollouts), ..base("grid3") });
+            out.push(ExperimentParams {
+                suboptimal: 0.1,
+                ..base("grid3")
+            });
+            out.push(ExperimentParams {
+                suboptimal: 0.3,
+                ..base("grid3")
+            });
+            out.push(ExperimentParams {
+                slip: self.mc_slip,
+                mc_rollouts: Some(self.mc_rollouts),
+                ..base("grid3")
+            });
         }
         out
     }
@@ -77,8 +94,14 @@ enum Metric {
 
 fn cell(s: Option<&StrategySummary>, metric: Metric) -> String {
     match (s, metric) {
-        (Some(s), Metric::Feature) => format!("{:.3} ± {:.3}", s.final_feature_error_mean, s.final_feature_error_std),
-        (Some(s), Metric::Reward) => format!("{:.3} ± {:.3}", s.final_reward_error_mean, s.final_reward_error_std),
+        (Some(s), Metric::Feature) => format!(
+            "{:.3} ± {:.3}",
+            s.final_feature_error_mean, s.final_feature_error_std
+        ),
+        (Some(s), Metric::Reward) => format!(
+            "{:.3} ± {:.3}",
+            s.final_reward_error_mean, s.final_reward_error_std
+        ),
         (None, _) => "-".into(),
     }
 }
@@ -89,12 +112,21 @@ fn test_cell(s: Option<&StrategySummary>, metric: Metric) -> String {
         Metric::Reward => s.reward_test,
     });
     match t {
-        Some(t) => format!("{:+.3} [{:+.3}, {:+.3}], p={:.1e}", t.mean_diff, t.ci95_low, t.ci95_high, t.p_value),
+        Some(t) => format!(
+            "{:+.3} [{:+.3}, {:+.3}], p={:.1e}",
+            t.mean_diff, t.ci95_low, t.ci95_high, t.p_value
+        ),
         None => "baseline".into(),
     }
 }
 
-fn table(out: &mut String, title: &str, rows: &[(String, &ExperimentSummary)], columns: &[&str], metric: Metric) {
+fn table(
+    out: &mut String,
+    title: &str,
+    rows: &[(String, &ExperimentSummary)],
+    columns: &[&str],
+    metric: Metric,
+) {
     if rows.is_empty() {
         return;
     }
@@ -105,11 +137,23 @@ fn table(out: &mut String, title: &str, rows: &[(String, &ExperimentSummary)], c
         let cells: Vec<String> = columns.iter().map(|c| cell(find(s, c), metric)).collect();
         let _ = writeln!(out, "| {label} | {} |", cells.join(" | "));
     }
-    let _ = writeln!(out, "\nPaired difference to {} (mean [95% CI], two-sided p):\n", columns[0]);
+    let matched = if columns[0] == "batch" {
+        " after the same number of steps as each SPIRL run"
+    } else {
+        ""
+    };
+    let _ = writeln!(
+        out,
+        "\nPaired difference to {}{matched} (mean [95% CI], two-sided p):\n",
+        columns[0]
+    );
     let _ = writeln!(out, "| | {} |", columns[1..].join(" | "));
     let _ = writeln!(out, "|---|{}", "---|".repeat(columns.len() - 1));
     for (label, s) in rows {
-        let cells: Vec<String> = columns[1..].iter().map(|c| test_cell(find(s, c), metric)).collect();
+        let cells: Vec<String> = columns[1..]
+            .iter()
+            .map(|c| test_cell(find(s, c), metric))
+            .collect();
         let _ = writeln!(out, "| {label} | {} |", cells.join(" | "));
     }
     out.push('\n');
@@ -117,7 +161,8 @@ fn table(out: &mut String, title: &str, rows: &[(String, &ExperimentSummary)], c
 
 /// Render the paper's tables from the summaries of [`PaperParams::experiments`].
 pub fn render_tables(summaries: &[ExperimentSummary]) -> String {
-    let plain = |s: &&ExperimentSummary| s.suboptimal == 0.0 && s.slip == 0.0 && s.mc_rollouts.is_none();
+    let plain =
+        |s: &&ExperimentSummary| s.suboptimal == 0.0 && s.slip == 0.0 && s.mc_rollouts.is_none();
     let label_env = |s: &ExperimentSummary| match s.env.as_str() {
         "grid1" => "Grid 1".to_string(),
         "grid2" => "Grid 2".to_string(),
@@ -125,9 +170,16 @@ pub fn render_tables(summaries: &[ExperimentSummary]) -> String {
         "hanoi" => "Hanoi".to_string(),
         other => other.to_string(),
     };
-    let main: Vec<(String, &ExperimentSummary)> = summaries.iter().filter(plain).map(|s| (label_env(s), s)).collect();
-    let grid3: Vec<(String, &ExperimentSummary)> =
-        main.iter().filter(|(_, s)| s.env == "grid3").map(|(l, s)| (l.clone(), *s)).collect();
+    let main: Vec<(String, &ExperimentSummary)> = summaries
+        .iter()
+        .filter(plain)
+        .map(|s| (label_env(s), s))
+        .collect();
+    let grid3: Vec<(String, &ExperimentSummary)> = main
+        .iter()
+        .filter(|(_, s)| s.env == "grid3")
+        .map(|(l, s)| (l.clone(), *s))
+        .collect();
     let sub: Vec<(String, &ExperimentSummary)> = summaries
         .iter()
         .filter(|s| s.env == "grid3" && s.slip == 0.0 && s.mc_rollouts.is_none())
@@ -137,18 +189,74 @@ pub fn render_tables(summaries: &[ExperimentSummary]) -> String {
         .iter()
         .filter(|s| s.mc_rollouts.is_some())
         .map(|s| {
-            (format!("{}, {:.0} % random moves, {} rollouts", label_env(s), s.slip * 100.0, s.mc_rollouts.unwrap_or(0)), s)
+            (
+                format!(
+                    "{}, {:.0} % random moves, {} rollouts",
+                    label_env(s),
+                    s.slip * 100.0,
+                    s.mc_rollouts.unwrap_or(0)
+                ),
+                s,
+            )
         })
         .collect();
     let mut out = String::new();
-    table(&mut out, "Table 1. CIRL: final feature-expectation error", &main, &CIRL_STRATEGIES, Metric::Feature);
-    table(&mut out, "Table 2. SPIRL: final feature-expectation error", &main, &SPIRL_STRATEGIES, Metric::Feature);
-    table(&mut out, "Table 3. CIRL: final expected-reward error", &grid3, &CIRL_STRATEGIES, Metric::Reward);
-    table(&mut out, "Table 4. SPIRL: final expected-reward error", &grid3, &SPIRL_STRATEGIES, Metric::Reward);
-    table(&mut out, "Table 5. CIRL: feature error with suboptimal demonstrations", &sub, &CIRL_STRATEGIES, Metric::Feature);
-    table(&mut out, "Table 6. SPIRL: feature error with suboptimal demonstrations", &sub, &SPIRL_STRATEGIES, Metric::Feature);
-    table(&mut out, "Figure 6. CIRL with Monte-Carlo feature expectations", &mc, &CIRL_STRATEGIES, Metric::Feature);
-    table(&mut out, "Figure 7. SPIRL with Monte-Carlo feature expectations", &mc, &SPIRL_STRATEGIES, Metric::Feature);
+    table(
+        &mut out,
+        "Table 1. CIRL: final feature-expectation error",
+        &main,
+        &CIRL_STRATEGIES,
+        Metric::Feature,
+    );
+    table(
+        &mut out,
+        "Table 2. SPIRL: final feature-expectation error",
+        &main,
+        &SPIRL_STRATEGIES,
+        Metric::Feature,
+    );
+    table(
+        &mut out,
+        "Table 3. CIRL: final expected-reward error",
+        &grid3,
+        &CIRL_STRATEGIES,
+        Metric::Reward,
+    );
+    table(
+        &mut out,
+        "Table 4. SPIRL: final expected-reward error",
+        &grid3,
+        &SPIRL_STRATEGIES,
+        Metric::Reward,
+    );
+    table(
+        &mut out,
+        "Table 5. CIRL: feature error with suboptimal demonstrations",
+        &sub,
+        &CIRL_STRATEGIES,
+        Metric::Feature,
+    );
+    table(
+        &mut out,
+        "Table 6. SPIRL: feature error with suboptimal demonstrations",
+        &sub,
+        &SPIRL_STRATEGIES,
+        Metric::Feature,
+    );
+    table(
+        &mut out,
+        "Figure 6. CIRL with Monte-Carlo feature expectations",
+        &mc,
+        &CIRL_STRATEGIES,
+        Metric::Feature,
+    );
+    table(
+        &mut out,
+        "Figure 7. SPIRL with Monte-Carlo feature expectations",
+        &mc,
+        &SPIRL_STRATEGIES,
+        Metric::Feature,
+    );
     out
 }
 

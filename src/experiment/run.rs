@@ -79,16 +79,27 @@ impl ExperimentParams {
             Some(0) => bail!("--mc-rollouts must be at least 1"),
             Some(n) => FeatureEstimate::MonteCarlo { rollouts: n },
         };
-        let soft_vi = SoftViParams { tol: self.tol, ..SoftViParams::default() }.check().context("--tol")?;
+        let soft_vi = SoftViParams {
+            tol: self.tol,
+            ..SoftViParams::default()
+        }
+        .check()
+        .context("--tol")?;
         let (n_demos, d) = match env {
             EnvName::Hanoi => (crate::mdp::hanoi::N_STATES, crate::mdp::hanoi::N_STATES),
             _ => (100, crate::mdp::grid::BLOCKS * crate::mdp::grid::BLOCKS),
         };
         let per_history = (n_demos as u64 + 1) * 2 * 8
             + n_demos as u64 * 24
-            + if self.keep_weights { n_demos as u64 * d as u64 * 8 } else { 0 }
+            + if self.keep_weights {
+                n_demos as u64 * d as u64 * 8
+            } else {
+                0
+            }
             + 256;
-        let bytes = per_history.saturating_mul(self.seeds as u64).saturating_mul(strategies.len() as u64);
+        let bytes = per_history
+            .saturating_mul(self.seeds as u64)
+            .saturating_mul(strategies.len() as u64);
         if bytes > MEMORY_LIMIT_BYTES {
             bail!(
                 "--seeds {} with {} strategies needs ~{:.1} GiB of results, more than the {} GiB limit; use fewer seeds",
@@ -100,7 +111,10 @@ impl ExperimentParams {
         }
         Ok(Experiment {
             env,
-            variant: Variant { suboptimal: self.suboptimal, slip: self.slip },
+            variant: Variant {
+                suboptimal: self.suboptimal,
+                slip: self.slip,
+            },
             strategies,
             seeds: self.seeds,
             seed: self.seed,
@@ -168,9 +182,15 @@ pub fn initial_weights(seed: u64, i: usize, d: usize) -> Vec<f64> {
 
 /// Run an experiment; `tick` is called once per finished training run (from worker threads).
 pub fn run(experiment: &Experiment, tick: &(dyn Fn() + Sync)) -> anyhow::Result<ExperimentResult> {
-    let task = build_task(experiment.env, experiment.variant, experiment.soft_vi(), experiment.seed)?;
-    let jobs: Vec<(usize, usize)> =
-        (0..experiment.strategies.len()).flat_map(|k| (0..experiment.seeds).map(move |i| (k, i))).collect();
+    let task = build_task(
+        experiment.env,
+        experiment.variant,
+        experiment.soft_vi(),
+        experiment.seed,
+    )?;
+    let jobs: Vec<(usize, usize)> = (0..experiment.strategies.len())
+        .flat_map(|k| (0..experiment.seeds).map(move |i| (k, i)))
+        .collect();
     let d = task.mdp.n_features();
     let histories: Vec<History> = jobs
         .par_iter()
@@ -179,8 +199,21 @@ pub fn run(experiment: &Experiment, tick: &(dyn Fn() + Sync)) -> anyhow::Result<
             let w0 = initial_weights(experiment.seed, i, d);
             let mut order = seed::stream(experiment.seed, "order", i as u64);
             let mut rollouts = seed::stream(experiment.seed, "rollouts", i as u64);
-            let h = train(&task, strategy, w0, &experiment.train, &mut order, &mut rollouts)
-                .with_context(|| format!("{} on {}, seed index {i}", strategy.name(), experiment.env.name()));
+            let h = train(
+                &task,
+                strategy,
+                w0,
+                &experiment.train,
+                &mut order,
+                &mut rollouts,
+            )
+            .with_context(|| {
+                format!(
+                    "{} on {}, seed index {i}",
+                    strategy.name(),
+                    experiment.env.name()
+                )
+            });
             tick();
             h
         })
@@ -189,7 +222,14 @@ pub fn run(experiment: &Experiment, tick: &(dyn Fn() + Sync)) -> anyhow::Result<
     let runs = experiment
         .strategies
         .iter()
-        .map(|&strategy| StrategyRuns { strategy, histories: histories.by_ref().take(experiment.seeds).collect() })
+        .map(|&strategy| StrategyRuns {
+            strategy,
+            histories: histories.by_ref().take(experiment.seeds).collect(),
+        })
         .collect();
-    Ok(ExperimentResult { experiment: experiment.clone(), task, runs })
+    Ok(ExperimentResult {
+        experiment: experiment.clone(),
+        task,
+        runs,
+    })
 }

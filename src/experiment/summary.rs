@@ -44,6 +44,8 @@ pub struct StrategySummary {
     pub final_feature_error_std: f64,
     pub final_reward_error_mean: f64,
     pub final_reward_error_std: f64,
+    /// The paired baseline's mean final feature error (for SPIRL: batch after as many steps).
+    pub baseline_feature_error_mean: Option<f64>,
     /// Two-sided paired t-test of the final feature error against the baseline.
     pub p_value: Option<f64>,
     pub feature_test: Option<PairedTest>,
@@ -65,7 +67,9 @@ pub fn padded_curves(curves: &[&[f64]]) -> Vec<Vec<f64>> {
         .iter()
         .map(|c| {
             let last = c.last().copied().unwrap_or(f64::NAN);
-            (0..len).map(|t| c.get(t).copied().unwrap_or(last)).collect()
+            (0..len)
+                .map(|t| c.get(t).copied().unwrap_or(last))
+                .collect()
         })
         .collect()
 }
@@ -82,9 +86,42 @@ fn curve_stats(curves: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
 
 fn finals(result: &ExperimentResult, strategy: Strategy) -> Option<(Vec<f64>, Vec<f64>)> {
     let runs = result.runs_of(strategy)?;
-    let fe = runs.histories.iter().map(|h| *h.feature_error.last().expect("a history has a final error")).collect();
-    let re = runs.histories.iter().map(|h| *h.reward_error.last().expect("a history has a final error")).collect();
+    let fe = runs
+        .histories
+        .iter()
+        .map(|h| *h.feature_error.last().expect("a history has a final error"))
+        .collect();
+    let re = runs
+        .histories
+        .iter()
+        .map(|h| *h.reward_error.last().expect("a history has a final error"))
+        .collect();
     Some((fe, re))
+}
+
+/// The baseline's errors to pair with `strategy`'s final errors. For the self-paced learner it
+/// is the batch learner after the same number of steps as the self-paced run of the same seed
+/// (SPIRL may use up the pool in fewer steps than the pool has demonstrations).
+fn baseline_finals(result: &ExperimentResult, strategy: Strategy) -> Option<(Vec<f64>, Vec<f64>)> {
+    let baseline = strategy.baseline();
+    if baseline == strategy {
+        return None;
+    }
+    if let Strategy::SelfPaced { .. } = strategy {
+        let own = result.runs_of(strategy)?;
+        let base = result.runs_of(baseline)?;
+        let at = |curve: &[f64], t: usize| curve[t.min(curve.len() - 1)];
+        let pairs = own.histories.iter().zip(&base.histories);
+        let fe = pairs
+            .clone()
+            .map(|(h, b)| at(&b.feature_error, h.taken.len()))
+            .collect();
+        let re = pairs
+            .map(|(h, b)| at(&b.reward_error, h.taken.len()))
+            .collect();
+        return Some((fe, re));
+    }
+    finals(result, baseline)
 }
 
 pub fn summarise(result: &ExperimentResult) -> ExperimentSummary {
@@ -95,19 +132,36 @@ pub fn summarise(result: &ExperimentResult) -> ExperimentSummary {
         .map(|runs| {
             let (fe, re) = finals(result, runs.strategy).expect("the strategy was run");
             let baseline = runs.strategy.baseline();
-            let base = if baseline == runs.strategy { None } else { finals(result, baseline) };
+            let base = baseline_finals(result, runs.strategy);
             let feature_test = base.as_ref().and_then(|(bf, _)| paired_t_test(&fe, bf));
             let reward_test = base.as_ref().and_then(|(_, br)| paired_t_test(&re, br));
-            let f_curves = padded_curves(&runs.histories.iter().map(|h| h.feature_error.as_slice()).collect::<Vec<_>>());
-            let r_curves = padded_curves(&runs.histories.iter().map(|h| h.reward_error.as_slice()).collect::<Vec<_>>());
+            let f_curves = padded_curves(
+                &runs
+                    .histories
+                    .iter()
+                    .map(|h| h.feature_error.as_slice())
+                    .collect::<Vec<_>>(),
+            );
+            let r_curves = padded_curves(
+                &runs
+                    .histories
+                    .iter()
+                    .map(|h| h.reward_error.as_slice())
+                    .collect::<Vec<_>>(),
+            );
             let (f_mean, f_std) = curve_stats(&f_curves);
             let (r_mean, r_std) = curve_stats(&r_curves);
             let (fm, fs) = mean_std(&fe);
             let (rm, rs) = mean_std(&re);
-            let steps: Vec<f64> = runs.histories.iter().map(|h| h.taken.len() as f64).collect();
+            let steps: Vec<f64> = runs
+                .histories
+                .iter()
+                .map(|h| h.taken.len() as f64)
+                .collect();
             StrategySummary {
                 strategy: runs.strategy.name(),
                 baseline: base.as_ref().map(|_| baseline.name()),
+                baseline_feature_error_mean: base.as_ref().map(|(bf, _)| mean_std(bf).0),
                 steps_mean: mean_std(&steps).0,
                 final_feature_error_mean: fm,
                 final_feature_error_std: fs,

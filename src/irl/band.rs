@@ -72,7 +72,10 @@ fn reverse_cuthill_mckee(n: usize, row_start: &[usize], cols: &[usize]) -> Vec<u
     let mut seen = vec![false; n];
     while order.len() < n {
         // Start each component at its lowest-degree unvisited node (lowest index on ties).
-        let root = (0..n).filter(|&s| !seen[s]).min_by_key(|&s| (degree[s], s)).expect("a node is left");
+        let root = (0..n)
+            .filter(|&s| !seen[s])
+            .min_by_key(|&s| (degree[s], s))
+            .expect("a node is left");
         seen[root] = true;
         let mut head = order.len();
         order.push(root);
@@ -124,7 +127,13 @@ impl BandLu {
     }
 
     /// Factor `I - gamma * P`, P given by its values on the pattern the ordering was made for.
-    pub fn factor_i_minus_gamma_p(&mut self, gamma: f64, row_start: &[usize], cols: &[usize], values: &[f64]) {
+    pub fn factor_i_minus_gamma_p(
+        &mut self,
+        gamma: f64,
+        row_start: &[usize],
+        cols: &[usize],
+        values: &[f64],
+    ) {
         self.data.fill(0.0);
         for s in 0..self.n {
             let i = self.inv[s];
@@ -234,7 +243,11 @@ mod tests {
             let k = c.len() as f64;
             for (i, &x) in c.iter().enumerate() {
                 cols.push(x);
-                vals.push(if i == 0 { 2.0 / (k + 1.0) } else { 1.0 / (k + 1.0) });
+                vals.push(if i == 0 {
+                    2.0 / (k + 1.0)
+                } else {
+                    1.0 / (k + 1.0)
+                });
             }
             row_start.push(cols.len());
         }

@@ -43,7 +43,11 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     for k in (0..13).rev() {
         p = p * r + INV_FACT[k];
     }
-    let bits = t.to_bits().wrapping_sub(ROUNDER.to_bits()).wrapping_add(1023) << 52;
+    let bits = t
+        .to_bits()
+        .wrapping_sub(ROUNDER.to_bits())
+        .wrapping_add(1023)
+        << 52;
     p * f64::from_bits(bits)
 }
 
@@ -52,6 +56,42 @@ pub fn exp_nonpositive_slice(x: &[f64], out: &mut [f64]) {
     for (o, &v) in out.iter_mut().zip(x) {
         *o = exp_nonpositive(v);
     }
+}
+
+const INV_ODD: [f64; 11] = [
+    1.0,
+    1.0 / 3.0,
+    1.0 / 5.0,
+    1.0 / 7.0,
+    1.0 / 9.0,
+    1.0 / 11.0,
+    1.0 / 13.0,
+    1.0 / 15.0,
+    1.0 / 17.0,
+    1.0 / 19.0,
+    1.0 / 21.0,
+];
+
+/// ln x for finite x > 0 (normal range), branch-free so slice loops vectorise.
+///
+/// Method: x = m 2^e with m in [sqrt(1/2), sqrt(2)), ln m = 2 atanh(s), s = (m - 1)/(m + 1),
+/// |s| <= 0.1716, by its odd series to s^21 (truncation below 1e-17).
+#[inline(always)]
+pub fn ln_positive(x: f64) -> f64 {
+    let bits = x.to_bits();
+    // Exponent and mantissa; shift the mantissa range to [sqrt(1/2), sqrt(2)).
+    let e0 = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let m0 = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    let big = (m0 > std::f64::consts::SQRT_2) as i64;
+    let m = m0 * (1.0 - 0.5 * big as f64);
+    let e = (e0 + big) as f64;
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    let mut p = INV_ODD[10];
+    for j in (0..10).rev() {
+        p = p * s2 + INV_ODD[j];
+    }
+    e * LN2_HI + (2.0 * s * p + e * LN2_LO)
 }
 
 #[cfg(test)]
@@ -70,5 +110,19 @@ mod tests {
         assert!(worst < 4.0 * f64::EPSILON, "worst relative error {worst:e}");
         assert_eq!(exp_nonpositive(0.0), 1.0);
         assert!(exp_nonpositive(f64::NEG_INFINITY) <= 1e-307);
+    }
+
+    #[test]
+    fn ln_matches_std_ln_to_a_few_ulp() {
+        let mut worst: f64 = 0.0;
+        for i in 1..200_000 {
+            let x = 1.0 + i as f64 * 1e-4 + (i % 13) as f64 * 1e-12;
+            for y in [x, 1.0 / x, x * 1e7, x * 1e-200] {
+                let (a, b) = (ln_positive(y), y.ln());
+                worst = worst.max((a - b).abs() / b.abs().max(1.0));
+            }
+        }
+        assert!(worst < 4.0 * f64::EPSILON, "worst error {worst:e}");
+        assert_eq!(ln_positive(1.0), 0.0);
     }
 }

@@ -41,14 +41,30 @@ pub struct MaxEntLearner<'m> {
 }
 
 impl<'m> MaxEntLearner<'m> {
-    pub fn new(mdp: &'m Mdp, w0: Vec<f64>, soft_vi: SoftVi, rate: LearningRate) -> Result<Self, IrlError> {
+    pub fn new(
+        mdp: &'m Mdp,
+        w0: Vec<f64>,
+        soft_vi: SoftVi,
+        rate: LearningRate,
+    ) -> Result<Self, IrlError> {
         if w0.len() != mdp.n_features() {
-            return Err(IrlError::WeightLength { expected: mdp.n_features(), got: w0.len() });
+            return Err(IrlError::WeightLength {
+                expected: mdp.n_features(),
+                got: w0.len(),
+            });
         }
         if w0.iter().any(|x| !x.is_finite()) {
-            return Err(IrlError::NotFinite { what: "initial weight" });
+            return Err(IrlError::NotFinite {
+                what: "initial weight",
+            });
         }
-        Ok(MaxEntLearner { mdp, solver: SoftSolver::new(mdp, soft_vi), w: w0, steps: 0, rate })
+        Ok(MaxEntLearner {
+            mdp,
+            solver: SoftSolver::new(mdp, soft_vi),
+            w: w0,
+            steps: 0,
+            rate,
+        })
     }
 
     pub fn weights(&self) -> &[f64] {
@@ -81,7 +97,9 @@ impl<'m> MaxEntLearner<'m> {
             *w += eta * (d - l);
         }
         if self.w.iter().any(|x| !x.is_finite()) {
-            return Err(IrlError::NotFinite { what: "learned weight" });
+            return Err(IrlError::NotFinite {
+                what: "learned weight",
+            });
         }
         Ok(eta)
     }

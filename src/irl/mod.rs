@@ -14,18 +14,28 @@ pub mod soft_vi;
 
 pub use learner::{LearningRate, MaxEntLearner};
 pub use occupancy::Horizon;
-pub use soft_vi::{DeterministicPolicy, SoftMethod, SoftSolver, SoftVi, SoftViParams, optimal_policy};
+pub use soft_vi::{
+    DeterministicPolicy, SoftMethod, SoftSolver, SoftVi, SoftViParams, optimal_policy,
+};
 
 /// Why a learning computation failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IrlError {
     #[error("{name} = {value} is invalid: expected {expected}")]
-    Parameter { name: &'static str, value: f64, expected: &'static str },
+    Parameter {
+        name: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
     #[error(
         "value iteration did not converge in {iterations} iterations (residual {residual:e} > {tol:e}); \
          raise max_iter or tol"
     )]
-    NotConverged { iterations: usize, residual: f64, tol: f64 },
+    NotConverged {
+        iterations: usize,
+        residual: f64,
+        tol: f64,
+    },
     #[error("{what} is not finite (weights too large?)")]
     NotFinite { what: &'static str },
     #[error("weight vector has {got} entries, the MDP has {expected} features")]

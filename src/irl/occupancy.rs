@@ -34,7 +34,12 @@ impl Horizon {
 /// with P_pi given by its values on the MDP's policy pattern. Each step gathers
 /// d_{t+1}(s') = sum_s P(s, s') d_t(s) column by column of P (no scattered writes), one or two
 /// starts per pass.
-pub fn visitation_finite(mdp: &Mdp, p_values: &[f64], starts: &[&[f64]], horizon: usize) -> Vec<Vec<f64>> {
+pub fn visitation_finite(
+    mdp: &Mdp,
+    p_values: &[f64],
+    starts: &[&[f64]],
+    horizon: usize,
+) -> Vec<Vec<f64>> {
     let (col_start, rows, slot) = mdp.policy_pattern_transpose();
     let pt: Vec<f64> = slot.iter().map(|&e| p_values[e]).collect();
     let gamma = mdp.gamma();
@@ -128,7 +133,10 @@ pub fn features_from_visitation(mdp: &Mdp, policy: &[f64], visitation: &[f64]) -
         return mu;
     }
     let n_a = mdp.n_actions();
-    let flat = mdp.features().as_slice().expect("features are standard layout");
+    let flat = mdp
+        .features()
+        .as_slice()
+        .expect("features are standard layout");
     for (s, &w) in visitation.iter().enumerate() {
         if w == 0.0 {
             continue;
@@ -174,7 +182,10 @@ pub fn trajectory_features(mdp: &Mdp, trajectory: &Trajectory) -> Vec<f64> {
 }
 
 /// mu_Xi: the mean of mu_xi over a set (zero vector for an empty set).
-pub fn mean_features<'a>(mdp: &Mdp, trajectories: impl IntoIterator<Item = &'a Trajectory>) -> Vec<f64> {
+pub fn mean_features<'a>(
+    mdp: &Mdp,
+    trajectories: impl IntoIterator<Item = &'a Trajectory>,
+) -> Vec<f64> {
     let mut mu = vec![0.0; mdp.n_features()];
     let mut n = 0usize;
     for t in trajectories {
@@ -214,13 +225,21 @@ pub fn feature_expectation_mc(
 
 /// mu from every start state at once, `[S * d]` row-major: the backward recursion
 /// M_{k+1}(s) = phi_pi(s) + gamma sum_s' P_pi(s, s') M_k(s'), M_0 = 0, run for `horizon` steps.
-pub fn features_from_each_start(mdp: &Mdp, policy: &[f64], p_values: &[f64], horizon: usize) -> Vec<f64> {
+pub fn features_from_each_start(
+    mdp: &Mdp,
+    policy: &[f64],
+    p_values: &[f64],
+    horizon: usize,
+) -> Vec<f64> {
     let (n, n_a, d) = (mdp.n_states(), mdp.n_actions(), mdp.n_features());
     let mut phi_pi = vec![0.0; n * d];
     if let Some(phi) = mdp.state_features() {
         phi_pi.copy_from_slice(phi.as_slice().expect("state features are standard layout"));
     } else {
-        let flat = mdp.features().as_slice().expect("features are standard layout");
+        let flat = mdp
+            .features()
+            .as_slice()
+            .expect("features are standard layout");
         for s in 0..n {
             for a in 0..n_a {
                 let p = policy[s * n_a + a];

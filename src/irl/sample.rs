@@ -47,7 +47,11 @@ pub fn sample_trajectory(
         };
         out.push((s, a));
         let r = mdp.row_range(s, a);
-        s = if r.len() == 1 { next[r.start] } else { next[r.start + sample_categorical(&prob[r], rng)] };
+        s = if r.len() == 1 {
+            next[r.start]
+        } else {
+            next[r.start + sample_categorical(&prob[r], rng)]
+        };
     }
     Trajectory { steps: out }
 }

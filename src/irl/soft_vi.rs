@@ -19,8 +19,12 @@
 
 use super::IrlError;
 use super::band::{BandLu, BandOrdering};
-use super::fastmath::exp_nonpositive_slice;
+use super::fastmath::{exp_nonpositive_slice, ln_positive};
 use crate::mdp::Mdp;
+
+/// A chord step that shrinks the residual by less than this factor triggers a fresh
+/// factorisation (a full Newton step) at the next iteration.
+const REFACTOR_RATIO: f64 = 0.01;
 
 /// Which iteration reaches the soft fixed point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -42,7 +46,11 @@ pub struct SoftViParams {
 
 impl Default for SoftViParams {
     fn default() -> Self {
-        SoftViParams { tol: 1e-9, max_iter: 10_000, method: SoftMethod::Newton }
+        SoftViParams {
+            tol: 1e-9,
+            max_iter: 10_000,
+            method: SoftMethod::Newton,
+        }
     }
 }
 
@@ -57,12 +65,24 @@ pub struct SoftVi {
 impl SoftViParams {
     pub fn check(self) -> Result<SoftVi, IrlError> {
         if !(self.tol.is_finite() && self.tol > 0.0) {
-            return Err(IrlError::Parameter { name: "tol", value: self.tol, expected: "a finite number > 0" });
+            return Err(IrlError::Parameter {
+                name: "tol",
+                value: self.tol,
+                expected: "a finite number > 0",
+            });
         }
         if self.max_iter == 0 {
-            return Err(IrlError::Parameter { name: "max_iter", value: 0.0, expected: "at least 1" });
+            return Err(IrlError::Parameter {
+                name: "max_iter",
+                value: 0.0,
+                expected: "at least 1",
+            });
         }
-        Ok(SoftVi { tol: self.tol, max_iter: self.max_iter, method: self.method })
+        Ok(SoftVi {
+            tol: self.tol,
+            max_iter: self.max_iter,
+            method: self.method,
+        })
     }
 }
 
@@ -99,8 +119,15 @@ pub struct SoftSolver<'m> {
     scratch: Vec<f64>,
     /// Q - max_a Q, the arguments of the exps.
     shifted: Vec<f64>,
+    /// Work of every solve since construction.
+    totals: SolveStats,
     /// 1 on available pairs, 0 elsewhere.
     mask: Vec<f64>,
+    /// sum_a exp(Q - max Q) per state.
+    sums: Vec<f64>,
+    /// For MDPs whose every available pair moves to one state with certainty: that state per
+    /// pair (0 where unavailable), for a faster Bellman evaluation.
+    single_next: Option<Vec<usize>>,
     stats: SolveStats,
 }
 
@@ -122,7 +149,18 @@ impl<'m> SoftSolver<'m> {
             residual: vec![0.0; n],
             scratch: Vec::with_capacity(n),
             shifted: vec![0.0; n * a],
-            mask: (0..n * a).map(|i| if mdp.is_available(i / a, i % a) { 1.0 } else { 0.0 }).collect(),
+            totals: SolveStats::default(),
+            sums: vec![0.0; n],
+            single_next: deterministic_next(mdp),
+            mask: (0..n * a)
+                .map(|i| {
+                    if mdp.is_available(i / a, i % a) {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
             stats: SolveStats::default(),
         }
     }
@@ -137,10 +175,13 @@ impl<'m> SoftSolver<'m> {
     pub fn solve(&mut self, reward: &[f64]) -> Result<(), IrlError> {
         assert_eq!(reward.len(), self.q.len(), "reward table must be [S * A]");
         self.stats = SolveStats::default();
-        match self.params.method {
+        let out = match self.params.method {
             SoftMethod::Sweeps => self.solve_sweeps(reward),
             SoftMethod::Newton => self.solve_newton(reward),
-        }
+        };
+        self.totals.bellman_evaluations += self.stats.bellman_evaluations;
+        self.totals.factorisations += self.stats.factorisations;
+        out
     }
 
     fn solve_sweeps(&mut self, reward: &[f64]) -> Result<(), IrlError> {
@@ -154,7 +195,11 @@ impl<'m> SoftSolver<'m> {
                 return Ok(());
             }
         }
-        Err(IrlError::NotConverged { iterations: self.params.max_iter, residual: last, tol: stop })
+        Err(IrlError::NotConverged {
+            iterations: self.params.max_iter,
+            residual: last,
+            tol: stop,
+        })
     }
 
     fn solve_newton(&mut self, reward: &[f64]) -> Result<(), IrlError> {
@@ -173,10 +218,14 @@ impl<'m> SoftSolver<'m> {
                 std::mem::swap(&mut self.v, &mut self.next_v);
                 return Ok(());
             }
-            if !self.has_factor || res > 0.25 * previous {
+            if !self.has_factor || res > REFACTOR_RATIO * previous {
                 self.factor_current_policy();
             }
-            for (r, (b, v)) in self.residual.iter_mut().zip(self.next_v.iter().zip(&self.v)) {
+            for (r, (b, v)) in self
+                .residual
+                .iter_mut()
+                .zip(self.next_v.iter().zip(&self.v))
+            {
                 *r = b - v;
             }
             let lu = self.lu.as_ref().expect("factored above");
@@ -186,7 +235,11 @@ impl<'m> SoftSolver<'m> {
             }
             previous = res;
         }
-        Err(IrlError::NotConverged { iterations: self.params.max_iter, residual: last, tol: stop })
+        Err(IrlError::NotConverged {
+            iterations: self.params.max_iter,
+            residual: last,
+            tol: stop,
+        })
     }
 
     /// Q = r + gamma T V, next_v = B(V), policy = softmax Q; returns ||B(V) - V||_inf.
@@ -197,30 +250,45 @@ impl<'m> SoftSolver<'m> {
         let gamma = mdp.gamma();
         let n_a = mdp.n_actions();
         let (next, prob, _) = mdp.transition_arrays();
-        for s in 0..mdp.n_states() {
-            let mut best = f64::NEG_INFINITY;
-            for a in 0..n_a {
-                let i = s * n_a + a;
-                let r = mdp.row_range(s, a);
-                if r.is_empty() {
-                    self.q[i] = f64::NEG_INFINITY;
-                    continue;
-                }
-                let mut ev = 0.0;
-                for e in r {
-                    ev += prob[e] * self.v[next[e]];
-                }
-                let q = reward[i] + gamma * ev;
-                self.q[i] = q;
-                best = best.max(q);
+        if let Some(single) = &self.single_next {
+            // Deterministic moves: Q = r + gamma V(next), -inf where unavailable.
+            for (((q, &r), &n), &m) in self.q.iter_mut().zip(reward).zip(single).zip(&self.mask) {
+                *q = if m > 0.0 {
+                    r + gamma * self.v[n]
+                } else {
+                    f64::NEG_INFINITY
+                };
             }
-            self.next_v[s] = best;
-            for a in 0..n_a {
-                self.shifted[s * n_a + a] = self.q[s * n_a + a] - best;
+        } else {
+            for s in 0..mdp.n_states() {
+                for a in 0..n_a {
+                    let i = s * n_a + a;
+                    let r = mdp.row_range(s, a);
+                    if r.is_empty() {
+                        self.q[i] = f64::NEG_INFINITY;
+                        continue;
+                    }
+                    let mut ev = 0.0;
+                    for e in r {
+                        ev += prob[e] * self.v[next[e]];
+                    }
+                    self.q[i] = reward[i] + gamma * ev;
+                }
+            }
+        }
+        for ((row, shifted), nv) in self
+            .q
+            .chunks_exact(n_a)
+            .zip(self.shifted.chunks_exact_mut(n_a))
+            .zip(self.next_v.iter_mut())
+        {
+            let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            *nv = best;
+            for (z, &q) in shifted.iter_mut().zip(row) {
+                *z = q - best;
             }
         }
         exp_nonpositive_slice(&self.shifted, &mut self.policy);
-        let mut res: f64 = 0.0;
         for s in 0..mdp.n_states() {
             let row = &mut self.policy[s * n_a..(s + 1) * n_a];
             let mask = &self.mask[s * n_a..(s + 1) * n_a];
@@ -229,9 +297,12 @@ impl<'m> SoftSolver<'m> {
             for (p, m) in row.iter_mut().zip(mask) {
                 *p *= m * inv;
             }
-            let v = self.next_v[s] + sum.ln();
-            self.next_v[s] = v;
-            res = res.max((v - self.v[s]).abs());
+            self.sums[s] = sum;
+        }
+        let mut res: f64 = 0.0;
+        for ((nv, &sum), &v) in self.next_v.iter_mut().zip(&self.sums).zip(&self.v) {
+            *nv += ln_positive(sum);
+            res = res.max((*nv - v).abs());
         }
         res
     }
@@ -265,11 +336,41 @@ impl<'m> SoftSolver<'m> {
     /// log pi(a|s) of the last solve, -inf on unavailable pairs.
     pub fn log_policy(&self) -> Vec<f64> {
         let n_a = self.mdp.n_actions();
-        self.q.iter().enumerate().map(|(i, &q)| if q == f64::NEG_INFINITY { q } else { q - self.v[i / n_a] }).collect()
+        self.q
+            .iter()
+            .enumerate()
+            .map(|(i, &q)| {
+                if q == f64::NEG_INFINITY {
+                    q
+                } else {
+                    q - self.v[i / n_a]
+                }
+            })
+            .collect()
     }
     pub fn stats(&self) -> SolveStats {
         self.stats
     }
+    /// Work of every solve since the solver was made.
+    pub fn totals(&self) -> SolveStats {
+        self.totals
+    }
+}
+
+fn deterministic_next(mdp: &Mdp) -> Option<Vec<usize>> {
+    let (next, _, _) = mdp.transition_arrays();
+    let mut out = vec![0; mdp.n_states() * mdp.n_actions()];
+    for s in 0..mdp.n_states() {
+        for a in 0..mdp.n_actions() {
+            let r = mdp.row_range(s, a);
+            match r.len() {
+                0 => {}
+                1 => out[s * mdp.n_actions() + a] = next[r.start],
+                _ => return None,
+            }
+        }
+    }
+    Some(out)
 }
 
 /// Values of P_pi(s, s') = sum_a pi(a|s) T(s'|s,a) on the MDP's policy pattern.
@@ -311,7 +412,11 @@ impl DeterministicPolicy {
 
 /// Hard value iteration, V(s) = max_a Q(s, a), for the expert's optimal policy. Ties (Q within
 /// 1e-9 * (1 + |max|) of the best) go to the lowest action index, so the policy is reproducible.
-pub fn optimal_policy(mdp: &Mdp, reward: &[f64], params: SoftVi) -> Result<DeterministicPolicy, IrlError> {
+pub fn optimal_policy(
+    mdp: &Mdp,
+    reward: &[f64],
+    params: SoftVi,
+) -> Result<DeterministicPolicy, IrlError> {
     let gamma = mdp.gamma();
     let (n, n_a) = (mdp.n_states(), mdp.n_actions());
     let stop = params.tol * (1.0 - gamma);
@@ -339,14 +444,20 @@ pub fn optimal_policy(mdp: &Mdp, reward: &[f64], params: SoftVi) -> Result<Deter
         }
     }
     if !converged {
-        return Err(IrlError::NotConverged { iterations: params.max_iter, residual: last, tol: stop });
+        return Err(IrlError::NotConverged {
+            iterations: params.max_iter,
+            residual: last,
+            tol: stop,
+        });
     }
     let action = (0..n)
         .map(|s| {
             let row = &q[s * n_a..(s + 1) * n_a];
             let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let tie = 1e-9 * (1.0 + best.abs());
-            row.iter().position(|&x| x >= best - tie).expect("a state has an available action")
+            row.iter()
+                .position(|&x| x >= best - tie)
+                .expect("a state has an available action")
         })
         .collect();
     Ok(DeterministicPolicy { action, value: v })

@@ -101,7 +101,10 @@ pub fn state_features() -> Array2<f64> {
         let mut total = 0.0;
         for i in 0..BLOCKS {
             for j in 0..BLOCKS {
-                let (cr, cc) = ((i as f64 + 0.5) * block - 0.5, (j as f64 + 0.5) * block - 0.5);
+                let (cr, cc) = (
+                    (i as f64 + 0.5) * block - 0.5,
+                    (j as f64 + 0.5) * block - 0.5,
+                );
                 let d2 = (r as f64 - cr).powi(2) + (c as f64 - cc).powi(2);
                 let v = (-d2 / (2.0 * RBF_SIGMA_CELLS * RBF_SIGMA_CELLS)).exp();
                 phi[[s, i * BLOCKS + j]] = v;
@@ -134,7 +137,9 @@ pub fn gridworld() -> Result<Mdp, MdpError> {
     let mut transitions = Vec::with_capacity(n * N_ACTIONS);
     for s in 0..n {
         for a in 0..N_ACTIONS {
-            features.slice_mut(ndarray::s![s, a, ..]).assign(&phi.row(s));
+            features
+                .slice_mut(ndarray::s![s, a, ..])
+                .assign(&phi.row(s));
             transitions.push((s, a, step(s, a), 1.0));
         }
     }
@@ -143,7 +148,15 @@ pub fn gridworld() -> Result<Mdp, MdpError> {
     for &s in &starts {
         start[s] = 1.0 / starts.len() as f64;
     }
-    MdpBuilder { n_states: n, n_actions: N_ACTIONS, gamma: GAMMA, features, transitions, start }.build()
+    MdpBuilder {
+        n_states: n,
+        n_actions: N_ACTIONS,
+        gamma: GAMMA,
+        features,
+        transitions,
+        start,
+    }
+    .build()
 }
 
 /// The reward map r(cell) = <w, phi(cell)> as a `[20, 20]` array (row 0 at the top).

@@ -70,7 +70,15 @@ pub fn hanoi() -> Result<Mdp, MdpError> {
         }
     }
     let start = vec![1.0 / N_STATES as f64; N_STATES];
-    MdpBuilder { n_states: N_STATES, n_actions: MOVES.len(), gamma: GAMMA, features, transitions, start }.build()
+    MdpBuilder {
+        n_states: N_STATES,
+        n_actions: MOVES.len(),
+        gamma: GAMMA,
+        features,
+        transitions,
+        start,
+    }
+    .build()
 }
 
 /// w*: reward 1 at the goal, 0 elsewhere.
@@ -91,8 +99,15 @@ mod tests {
             let rods = rods_of(s);
             for a in m.available_actions(s) {
                 let (from, to) = MOVES[a];
-                let moving = rods.iter().position(|&r| r == from).expect("source rod has a disk");
-                assert!(rods.iter().position(|&r| r == to).is_none_or(|b| b > moving));
+                let moving = rods
+                    .iter()
+                    .position(|&r| r == from)
+                    .expect("source rod has a disk");
+                assert!(
+                    rods.iter()
+                        .position(|&r| r == to)
+                        .is_none_or(|b| b > moving)
+                );
             }
             // Three rods always allow 2 or 3 legal moves.
             let n = m.available_actions(s).count();

@@ -20,15 +20,42 @@ pub enum MdpError {
     #[error("gamma must lie in (0, 1), got {gamma}")]
     Gamma { gamma: f64 },
     #[error("features must have shape [{n_states}][{n_actions}][d] with d >= 1, got {got:?}")]
-    FeatureShape { n_states: usize, n_actions: usize, got: Vec<usize> },
+    FeatureShape {
+        n_states: usize,
+        n_actions: usize,
+        got: Vec<usize>,
+    },
     #[error("feature phi({state}, {action})[{feature}] is not finite ({value})")]
-    FeatureNotFinite { state: usize, action: usize, feature: usize, value: f64 },
+    FeatureNotFinite {
+        state: usize,
+        action: usize,
+        feature: usize,
+        value: f64,
+    },
     #[error("transition #{index} ({state}, {action}) -> {next}: {what}")]
-    TransitionIndex { index: usize, state: usize, action: usize, next: usize, what: &'static str },
-    #[error("transition #{index} ({state}, {action}) -> {next} has probability {p}, outside [0, 1]")]
-    TransitionProbability { index: usize, state: usize, action: usize, next: usize, p: f64 },
+    TransitionIndex {
+        index: usize,
+        state: usize,
+        action: usize,
+        next: usize,
+        what: &'static str,
+    },
+    #[error(
+        "transition #{index} ({state}, {action}) -> {next} has probability {p}, outside [0, 1]"
+    )]
+    TransitionProbability {
+        index: usize,
+        state: usize,
+        action: usize,
+        next: usize,
+        p: f64,
+    },
     #[error("transition probabilities of (state {state}, action {action}) sum to {sum}, not 1")]
-    RowSum { state: usize, action: usize, sum: f64 },
+    RowSum {
+        state: usize,
+        action: usize,
+        sum: f64,
+    },
     #[error("state {state} has no available action (add a transition row for at least one action)")]
     NoAction { state: usize },
     #[error("start distribution has {got} entries, expected {n_states}")]
@@ -86,18 +113,30 @@ impl MdpBuilder {
     pub fn build(self) -> Result<Mdp, MdpError> {
         let (n_s, n_a) = (self.n_states, self.n_actions);
         if n_s == 0 || n_a == 0 {
-            return Err(MdpError::Empty { n_states: n_s, n_actions: n_a });
+            return Err(MdpError::Empty {
+                n_states: n_s,
+                n_actions: n_a,
+            });
         }
         if !(self.gamma > 0.0 && self.gamma < 1.0) {
             return Err(MdpError::Gamma { gamma: self.gamma });
         }
         let shape = self.features.shape().to_vec();
         if shape[0] != n_s || shape[1] != n_a || shape[2] == 0 {
-            return Err(MdpError::FeatureShape { n_states: n_s, n_actions: n_a, got: shape });
+            return Err(MdpError::FeatureShape {
+                n_states: n_s,
+                n_actions: n_a,
+                got: shape,
+            });
         }
         for ((s, a, k), &v) in self.features.indexed_iter() {
             if !v.is_finite() {
-                return Err(MdpError::FeatureNotFinite { state: s, action: a, feature: k, value: v });
+                return Err(MdpError::FeatureNotFinite {
+                    state: s,
+                    action: a,
+                    feature: k,
+                    value: v,
+                });
             }
         }
         for (index, &(s, a, n, p)) in self.transitions.iter().enumerate() {
@@ -111,10 +150,22 @@ impl MdpBuilder {
                 None
             };
             if let Some(what) = what {
-                return Err(MdpError::TransitionIndex { index, state: s, action: a, next: n, what });
+                return Err(MdpError::TransitionIndex {
+                    index,
+                    state: s,
+                    action: a,
+                    next: n,
+                    what,
+                });
             }
             if !(0.0..=1.0).contains(&p) {
-                return Err(MdpError::TransitionProbability { index, state: s, action: a, next: n, p });
+                return Err(MdpError::TransitionProbability {
+                    index,
+                    state: s,
+                    action: a,
+                    next: n,
+                    p,
+                });
             }
         }
         // Group by (s, a), then by s', merging duplicates. Sorting makes the order canonical.
@@ -147,7 +198,11 @@ impl MdpBuilder {
                 any = true;
                 let sum: f64 = next_prob[r].iter().sum();
                 if (sum - 1.0).abs() > PROBABILITY_TOL {
-                    return Err(MdpError::RowSum { state: s, action: a, sum });
+                    return Err(MdpError::RowSum {
+                        state: s,
+                        action: a,
+                        sum,
+                    });
                 }
             }
             if !any {
@@ -155,7 +210,10 @@ impl MdpBuilder {
             }
         }
         if self.start.len() != n_s {
-            return Err(MdpError::StartLength { n_states: n_s, got: self.start.len() });
+            return Err(MdpError::StartLength {
+                n_states: n_s,
+                got: self.start.len(),
+            });
         }
         for (s, &p) in self.start.iter().enumerate() {
             if !(p.is_finite() && p >= 0.0) {
@@ -187,7 +245,9 @@ impl MdpBuilder {
             cols.dedup();
             let base = pattern_cols.len();
             for e in lo..hi {
-                let k = cols.binary_search(&next_state[e]).expect("column is in the row pattern");
+                let k = cols
+                    .binary_search(&next_state[e])
+                    .expect("column is in the row pattern");
                 entry_slot[e] = base + k;
             }
             pattern_cols.extend_from_slice(&cols);
@@ -269,7 +329,10 @@ impl Mdp {
     pub fn transitions(&self, s: usize, a: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
         let i = s * self.n_actions + a;
         let r = self.row_start[i]..self.row_start[i + 1];
-        self.next_state[r.clone()].iter().copied().zip(self.next_prob[r].iter().copied())
+        self.next_state[r.clone()]
+            .iter()
+            .copied()
+            .zip(self.next_prob[r].iter().copied())
     }
     /// Entry range of `(s, a)` in the flat transition arrays (see [`Mdp::transition_arrays`]).
     pub fn row_range(&self, s: usize, a: usize) -> std::ops::Range<usize> {
@@ -288,7 +351,11 @@ impl Mdp {
     /// The transpose of [`Mdp::policy_pattern`]: `(col_start, rows, slot)`, where entry `e` of
     /// column `c` comes from row `rows[e]` and holds the value at `slot[e]` of the pattern.
     pub fn policy_pattern_transpose(&self) -> (&[usize], &[usize], &[usize]) {
-        (&self.pattern_t_start, &self.pattern_t_rows, &self.pattern_t_slot)
+        (
+            &self.pattern_t_start,
+            &self.pattern_t_rows,
+            &self.pattern_t_slot,
+        )
     }
     /// Number of stored transition entries.
     pub fn n_transitions(&self) -> usize {
@@ -308,7 +375,11 @@ impl Mdp {
     }
     /// Reward table r(s, a) = <w, phi(s, a)>, flattened `[S * A]`.
     pub fn reward(&self, w: &[f64]) -> Vec<f64> {
-        assert_eq!(w.len(), self.n_features(), "weight vector length must equal the feature count");
+        assert_eq!(
+            w.len(),
+            self.n_features(),
+            "weight vector length must equal the feature count"
+        );
         let d = w.len();
         let dot = |phi: &[f64]| -> f64 { phi.iter().zip(w).map(|(x, y)| x * y).sum() };
         if let Some(phi) = &self.state_features {
@@ -322,7 +393,10 @@ impl Mdp {
             }
             return out;
         }
-        let flat = self.features.as_slice().expect("features are standard layout");
+        let flat = self
+            .features
+            .as_slice()
+            .expect("features are standard layout");
         flat.chunks_exact(d).map(dot).collect()
     }
     /// The same MDP with another start distribution.
@@ -333,7 +407,10 @@ impl Mdp {
     /// available action instead of the chosen one (the paper's stochastic transitions):
     /// T'(.|s,a) = (1 - slip) T(.|s,a) + slip * mean over available a' of T(.|s,a').
     pub fn with_slip(&self, slip: f64) -> Result<Mdp, MdpError> {
-        assert!((0.0..=1.0).contains(&slip), "slip is validated by the caller");
+        assert!(
+            (0.0..=1.0).contains(&slip),
+            "slip is validated by the caller"
+        );
         let mut entries = Vec::new();
         for s in 0..self.n_states {
             let avail: Vec<usize> = self.available_actions(s).collect();
@@ -351,7 +428,11 @@ impl Mdp {
         }
         self.rebuild(entries, self.start.clone())
     }
-    fn rebuild(&self, transitions: Vec<(usize, usize, usize, f64)>, start: Vec<f64>) -> Result<Mdp, MdpError> {
+    fn rebuild(
+        &self,
+        transitions: Vec<(usize, usize, usize, f64)>,
+        start: Vec<f64>,
+    ) -> Result<Mdp, MdpError> {
         MdpBuilder {
             n_states: self.n_states,
             n_actions: self.n_actions,
@@ -364,7 +445,11 @@ impl Mdp {
     }
 }
 
-fn state_only_features(features: &Array3<f64>, row_start: &[usize], n_a: usize) -> Option<Array2<f64>> {
+fn state_only_features(
+    features: &Array3<f64>,
+    row_start: &[usize],
+    n_a: usize,
+) -> Option<Array2<f64>> {
     let (n_s, _, d) = features.dim();
     let mut out = Array2::zeros((n_s, d));
     for s in 0..n_s {
@@ -376,10 +461,13 @@ fn state_only_features(features: &Array3<f64>, row_start: &[usize], n_a: usize) 
             match first {
                 None => {
                     first = Some(a);
-                    out.row_mut(s).assign(&features.slice(ndarray::s![s, a, ..]));
+                    out.row_mut(s)
+                        .assign(&features.slice(ndarray::s![s, a, ..]));
                 }
                 Some(f) => {
-                    if features.slice(ndarray::s![s, a, ..]) != features.slice(ndarray::s![s, f, ..]) {
+                    if features.slice(ndarray::s![s, a, ..])
+                        != features.slice(ndarray::s![s, f, ..])
+                    {
                         return None;
                     }
                 }
@@ -425,9 +513,18 @@ mod tests {
 
     #[test]
     fn rejects_rows_not_summing_to_one_and_stateless_actions() {
-        assert!(matches!(two_state(vec![(0, 0, 1, 0.5), (1, 0, 0, 1.0)]), Err(MdpError::RowSum { .. })));
-        assert!(matches!(two_state(vec![(0, 0, 1, 1.0)]), Err(MdpError::NoAction { state: 1 })));
-        assert!(matches!(two_state(vec![(0, 0, 2, 1.0)]), Err(MdpError::TransitionIndex { .. })));
+        assert!(matches!(
+            two_state(vec![(0, 0, 1, 0.5), (1, 0, 0, 1.0)]),
+            Err(MdpError::RowSum { .. })
+        ));
+        assert!(matches!(
+            two_state(vec![(0, 0, 1, 1.0)]),
+            Err(MdpError::NoAction { state: 1 })
+        ));
+        assert!(matches!(
+            two_state(vec![(0, 0, 2, 1.0)]),
+            Err(MdpError::TransitionIndex { .. })
+        ));
     }
 
     #[test]

@@ -44,7 +44,9 @@ pub enum Strategy {
     /// Greedy teacher that sees w_t (reference upper bound).
     Omniscient,
     /// SPIRL with the given lambda update step.
-    SelfPaced { lambda_step: f64 },
+    SelfPaced {
+        lambda_step: f64,
+    },
     /// Full-batch learner.
     Batch,
 }
@@ -74,12 +76,18 @@ impl Strategy {
             "batch" => Strategy::Batch,
             _ => {
                 let Some(step) = name.strip_prefix("spirl-") else {
-                    return Err(TeachError::UnknownStrategy { name: name.to_string() });
+                    return Err(TeachError::UnknownStrategy {
+                        name: name.to_string(),
+                    });
                 };
-                let value: f64 =
-                    step.parse().map_err(|_| TeachError::UnknownStrategy { name: name.to_string() })?;
+                let value: f64 = step.parse().map_err(|_| TeachError::UnknownStrategy {
+                    name: name.to_string(),
+                })?;
                 if !(value.is_finite() && value > 0.0) {
-                    return Err(TeachError::LambdaStep { name: name.to_string(), value });
+                    return Err(TeachError::LambdaStep {
+                        name: name.to_string(),
+                        value,
+                    });
                 }
                 Strategy::SelfPaced { lambda_step: value }
             }
@@ -136,7 +144,12 @@ impl Teacher {
 }
 
 /// The SPIRL loss -sum_t gamma^t log pi(a_t|s_t) of one demonstration, from `log_pi[s * A + a]`.
-pub fn self_paced_loss(demo: &crate::mdp::Trajectory, log_pi: &[f64], n_actions: usize, gamma: f64) -> f64 {
+pub fn self_paced_loss(
+    demo: &crate::mdp::Trajectory,
+    log_pi: &[f64],
+    n_actions: usize,
+    gamma: f64,
+) -> f64 {
     let mut g = 1.0;
     let mut loss = 0.0;
     for &(s, a) in &demo.steps {
@@ -165,11 +178,27 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_bad_names_fail() {
-        for n in ["random", "r-cirl", "p-cirl", "anti-r", "anti-p", "omniscient", "batch", "spirl-0.01", "spirl-1"] {
+        for n in [
+            "random",
+            "r-cirl",
+            "p-cirl",
+            "anti-r",
+            "anti-p",
+            "omniscient",
+            "batch",
+            "spirl-0.01",
+            "spirl-1",
+        ] {
             assert_eq!(Strategy::parse(n).unwrap().name(), n);
         }
-        assert!(matches!(Strategy::parse("spirl--0.1"), Err(TeachError::LambdaStep { .. })));
-        assert!(matches!(Strategy::parse("greedy"), Err(TeachError::UnknownStrategy { .. })));
+        assert!(matches!(
+            Strategy::parse("spirl--0.1"),
+            Err(TeachError::LambdaStep { .. })
+        ));
+        assert!(matches!(
+            Strategy::parse("greedy"),
+            Err(TeachError::UnknownStrategy { .. })
+        ));
     }
 
     #[test]

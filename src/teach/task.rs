@@ -45,18 +45,37 @@ impl Task {
         let reward = mdp.reward(&true_weights);
         let expert = optimal_policy(&mdp, &reward, soft_vi)?;
         let table = expert.to_table(mdp.n_actions());
-        let demos: Vec<Trajectory> =
-            starts.iter().map(|&s| sample_trajectory(&mdp, &table, s, horizon, random_action_prob, rng)).collect();
-        let demo_features: Vec<Vec<f64>> = demos.iter().map(|d| trajectory_features(&mdp, d)).collect();
-        let expert_features = feature_expectation(&mdp, &table, mdp.start(), Horizon::Finite(horizon));
+        let demos: Vec<Trajectory> = starts
+            .iter()
+            .map(|&s| sample_trajectory(&mdp, &table, s, horizon, random_action_prob, rng))
+            .collect();
+        let demo_features: Vec<Vec<f64>> =
+            demos.iter().map(|d| trajectory_features(&mdp, d)).collect();
+        let expert_features =
+            feature_expectation(&mdp, &table, mdp.start(), Horizon::Finite(horizon));
         let mut solver = SoftSolver::new(&mdp, soft_vi);
         solver.solve(&reward)?;
         let log_pi = solver.log_policy();
         let n_a = mdp.n_actions();
-        let demo_log_prob = demos.iter().map(|d| d.steps.iter().map(|&(s, a)| log_pi[s * n_a + a]).sum()).collect();
-        let demo_reward =
-            demo_features.iter().map(|mu| mu.iter().zip(&true_weights).map(|(x, w)| x * w).sum()).collect();
-        Ok(Task { mdp, true_weights, horizon, demos, demo_features, expert, expert_features, demo_log_prob, demo_reward })
+        let demo_log_prob = demos
+            .iter()
+            .map(|d| d.steps.iter().map(|&(s, a)| log_pi[s * n_a + a]).sum())
+            .collect();
+        let demo_reward = demo_features
+            .iter()
+            .map(|mu| mu.iter().zip(&true_weights).map(|(x, w)| x * w).sum())
+            .collect();
+        Ok(Task {
+            mdp,
+            true_weights,
+            horizon,
+            demos,
+            demo_features,
+            expert,
+            expert_features,
+            demo_log_prob,
+            demo_reward,
+        })
     }
 
     pub fn n_demos(&self) -> usize {

@@ -6,7 +6,8 @@ use rand::Rng;
 use super::{Strategy, Task, grow_lambda, self_paced_loss};
 use crate::irl::metrics::{feature_error, reward_error};
 use crate::irl::occupancy::{
-    Horizon, feature_expectation_mc, features_from_each_start, features_from_visitation, visitation_finite,
+    Horizon, feature_expectation_mc, features_from_each_start, features_from_visitation,
+    visitation_finite,
 };
 use crate::irl::soft_vi::fill_policy_matrix;
 use crate::irl::{IrlError, LearningRate, MaxEntLearner, SoftVi};
@@ -47,6 +48,8 @@ pub struct History {
     pub weights: Vec<Vec<f64>>,
     /// w_T.
     pub final_weights: Vec<f64>,
+    /// Soft value iteration work of the whole run.
+    pub solver_work: crate::irl::soft_vi::SolveStats,
 }
 
 /// Learner and measurement settings of a training run.
@@ -113,32 +116,40 @@ pub fn train(
                 let eta = config.rate.eta(step + 1);
                 let w = learner.weights();
                 let score = |i: usize| -> f64 {
-                    let s0 = task.demos[i].start_state().expect("demonstrations are not empty");
+                    let s0 = task.demos[i]
+                        .start_state()
+                        .expect("demonstrations are not empty");
                     let m = global.as_deref().unwrap_or(&each[s0 * d..(s0 + 1) * d]);
                     (0..d)
                         .map(|k| {
-                            let x = w[k] + eta * (task.demo_features[i][k] - m[k]) - task.true_weights[k];
+                            let x = w[k] + eta * (task.demo_features[i][k] - m[k])
+                                - task.true_weights[k];
                             x * x
                         })
                         .sum()
                 };
-                let (pos, _) = remaining
-                    .iter()
-                    .map(|&i| score(i))
-                    .enumerate()
-                    .fold((0, f64::INFINITY), |best, (p, v)| if v < best.1 { (p, v) } else { best });
+                let (pos, _) = remaining.iter().map(|&i| score(i)).enumerate().fold(
+                    (0, f64::INFINITY),
+                    |best, (p, v)| if v < best.1 { (p, v) } else { best },
+                );
                 vec![remaining.remove(pos)]
             }
             Strategy::SelfPaced { lambda_step } => {
                 let log_pi = solver.log_policy();
-                let losses: Vec<f64> =
-                    remaining.iter().map(|&i| self_paced_loss(&task.demos[i], &log_pi, n_a, gamma)).collect();
+                let losses: Vec<f64> = remaining
+                    .iter()
+                    .map(|&i| self_paced_loss(&task.demos[i], &log_pi, n_a, gamma))
+                    .collect();
                 let min = losses.iter().copied().fold(f64::INFINITY, f64::min);
                 lambda = grow_lambda(lambda, lambda_step, min);
                 let mut taken = Vec::new();
                 let mut kept = Vec::new();
                 for (&i, &l) in remaining.iter().zip(&losses) {
-                    if l <= lambda { taken.push(i) } else { kept.push(i) }
+                    if l <= lambda {
+                        taken.push(i)
+                    } else {
+                        kept.push(i)
+                    }
                 }
                 remaining = kept;
                 history.lambda.push(lambda);
@@ -148,7 +159,9 @@ pub fn train(
         // The minibatch's start distribution, for the learner's own mu_pi_wt.
         let mut batch_start = vec![0.0; mdp.n_states()];
         for &i in &batch {
-            let s0 = task.demos[i].start_state().expect("demonstrations are not empty");
+            let s0 = task.demos[i]
+                .start_state()
+                .expect("demonstrations are not empty");
             batch_start[s0] += 1.0 / batch.len() as f64;
         }
         if config.learner_start == LearnerStart::Global {
@@ -156,17 +169,25 @@ pub fn train(
         }
         let same_start = batch_start.as_slice() == mdp.start();
         let exact = config.estimate == FeatureEstimate::Exact;
-        let starts: Vec<&[f64]> =
-            if exact && !same_start { vec![mdp.start(), &batch_start] } else { vec![mdp.start()] };
+        let starts: Vec<&[f64]> = if exact && !same_start {
+            vec![mdp.start(), &batch_start]
+        } else {
+            vec![mdp.start()]
+        };
         let visits = visitation_finite(mdp, &p_values, &starts, h);
         let mu_all = features_from_visitation(mdp, &policy, &visits[0]);
         record_errors(&mut history, task, &mu_all);
         let mu_learner = match config.estimate {
             FeatureEstimate::Exact if same_start => mu_all,
             FeatureEstimate::Exact => features_from_visitation(mdp, &policy, &visits[1]),
-            FeatureEstimate::MonteCarlo { rollouts } => {
-                feature_expectation_mc(mdp, &policy, &batch_start, Horizon::Finite(h), rollouts, rollout_rng)
-            }
+            FeatureEstimate::MonteCarlo { rollouts } => feature_expectation_mc(
+                mdp,
+                &policy,
+                &batch_start,
+                Horizon::Finite(h),
+                rollouts,
+                rollout_rng,
+            ),
         };
         let d = mdp.n_features();
         let mut mu_demos = vec![0.0; d];
@@ -179,13 +200,22 @@ pub fn train(
         if config.keep_weights {
             history.weights.push(learner.weights().to_vec());
         }
-        history.taken.push(if strategy == Strategy::Batch { Vec::new() } else { batch });
+        history.taken.push(if strategy == Strategy::Batch {
+            Vec::new()
+        } else {
+            batch
+        });
     }
     history.final_weights = learner.weights().to_vec();
+    history.solver_work = learner.solver().totals();
     Ok(history)
 }
 
 fn record_errors(history: &mut History, task: &Task, mu: &[f64]) {
-    history.feature_error.push(feature_error(mu, &task.expert_features));
-    history.reward_error.push(reward_error(&task.true_weights, &task.expert_features, mu));
+    history
+        .feature_error
+        .push(feature_error(mu, &task.expert_features));
+    history
+        .reward_error
+        .push(reward_error(&task.true_weights, &task.expert_features, mu));
 }
