@@ -41,7 +41,8 @@ pub struct ExperimentArgs {
     /// start states) or global (all demonstrations' starts, P0).
     #[arg(long, default_value = "minibatch", value_parser = parse_learner_start)]
     learner_start: LearnerStart,
-    /// Soft value iteration tolerance on ||B(V) - V||_inf.
+    /// Soft value iteration tolerance: a bound on the value error (it stops once
+    /// ||B(V) - V||_inf <= tol * (1 - gamma); the default stops at a residual of 1e-8).
     #[arg(long, default_value_t = crate::experiment::run::DEFAULT_TOL)]
     tol: f64,
     /// Worker threads (default: all cores). Results do not depend on it.

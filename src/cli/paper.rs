@@ -37,7 +37,8 @@ pub struct PaperArgs {
     /// Only these environments (comma-separated; default all).
     #[arg(long, value_delimiter = ',')]
     envs: Vec<String>,
-    /// Soft value iteration tolerance on ||B(V) - V||_inf.
+    /// Soft value iteration tolerance: a bound on the value error (it stops once
+    /// ||B(V) - V||_inf <= tol * (1 - gamma); the default stops at a residual of 1e-8).
     #[arg(long, default_value_t = crate::experiment::run::DEFAULT_TOL)]
     tol: f64,
     /// Worker threads (default: all cores). Results do not depend on it.

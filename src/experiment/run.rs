@@ -28,7 +28,7 @@ pub struct ExperimentParams {
     pub slip: f64,
     /// Monte-Carlo rollouts for the learner's feature expectation (exact when `None`).
     pub mc_rollouts: Option<usize>,
-    /// Soft value iteration stopping tolerance on ||B(V) - V||_inf.
+    /// Soft value iteration tolerance (bound on the value error).
     pub tol: f64,
     pub learner_start: LearnerStart,
     /// Keep every w_t (for recordings of the learned reward).
@@ -129,8 +129,9 @@ impl ExperimentParams {
     }
 }
 
-/// Default soft value iteration tolerance of the experiments.
-pub const DEFAULT_TOL: f64 = 1e-8;
+/// Default soft value iteration tolerance of the experiments: a value error of 1e-7, i.e. the
+/// conventional stopping rule ||V_{k+1} - V_k||_inf <= 1e-8 at gamma = 0.9.
+pub const DEFAULT_TOL: f64 = 1e-7;
 
 /// A validated experiment.
 #[derive(Debug, Clone, PartialEq)]

@@ -182,13 +182,13 @@ impl BandLu {
         for i in 0..n {
             let j0 = i.saturating_sub(kl);
             let row = &self.data[i * w + j0 + kl - i..i * w + kl];
-            let acc: f64 = row.iter().zip(&y[j0..i]).map(|(l, x)| l * x).sum();
+            let acc = dot(row, &y[j0..i]);
             y[i] -= acc;
         }
         for i in (0..n).rev() {
             let jend = (i + ku).min(n - 1);
             let row = &self.data[i * w + kl + 1..i * w + kl + 1 + (jend - i)];
-            let acc: f64 = row.iter().zip(&y[i + 1..=jend]).map(|(u, x)| u * x).sum();
+            let acc = dot(row, &y[i + 1..=jend]);
             y[i] = (y[i] - acc) / self.data[i * w + kl];
         }
         for (new, &old) in self.perm.iter().enumerate() {
@@ -222,6 +222,24 @@ impl BandLu {
             b[old] = z[new];
         }
     }
+}
+
+/// Dot product with four independent partial sums (a short dependency chain; the summation
+/// order is fixed, so results are reproducible).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let split = a.len() / 4 * 4;
+    let mut acc = [0.0f64; 4];
+    for (x, y) in a[..split].chunks_exact(4).zip(b[..split].chunks_exact(4)) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in a[split..].iter().zip(&b[split..]) {
+        tail += x * y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 //!
 //! Method: x = n ln2 + r with n = round(x / ln2) and |r| <= ln2 / 2 (Cody-Waite split of ln2
 //! into a high part exact in products with n and a low correction), e^r by its degree-13 Taylor
-//! polynomial (truncation error below 1e-17), then 2^n assembled in the exponent bits.
+//! polynomial (truncation error below 1e-17, evaluated by Estrin's scheme), then 2^n assembled in the exponent bits.
 
 const LOG2E: f64 = std::f64::consts::LOG2_E;
 /// ln 2 split: LN2_HI has its low mantissa bits zero, so n * LN2_HI is exact for |n| < 2^11.
@@ -39,10 +39,24 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     let t = x * LOG2E + ROUNDER;
     let n = t - ROUNDER;
     let r = (x - n * LN2_HI) - n * LN2_LO;
-    let mut p = INV_FACT[13];
-    for k in (0..13).rev() {
-        p = p * r + INV_FACT[k];
-    }
+    // Estrin's scheme: independent pairs, then powers of r, so the dependency chain is short.
+    let c = &INV_FACT;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let p01 = c[0] + c[1] * r;
+    let p23 = c[2] + c[3] * r;
+    let p45 = c[4] + c[5] * r;
+    let p67 = c[6] + c[7] * r;
+    let p89 = c[8] + c[9] * r;
+    let p1011 = c[10] + c[11] * r;
+    let p1213 = c[12] + c[13] * r;
+    let p03 = p01 + p23 * r2;
+    let p47 = p45 + p67 * r2;
+    let p811 = p89 + p1011 * r2;
+    let p07 = p03 + p47 * r4;
+    let p813 = p811 + p1213 * r4;
+    let p = p07 + p813 * r8;
     let bits = t
         .to_bits()
         .wrapping_sub(ROUNDER.to_bits())
