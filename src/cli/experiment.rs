@@ -5,9 +5,12 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::{parse_learner_start, progress, with_threads};
+use crate::experiment::recording;
 use crate::experiment::summary::{ExperimentSummary, Summary, summarise};
 use crate::experiment::{ExperimentParams, run};
 use crate::io::atomic;
+use crate::record::Recorder;
+use crate::record::log::blueprint;
 use crate::teach::LearnerStart;
 
 /// Train online MaxEnt learners with several strategies from the same initialisations and
@@ -51,6 +54,9 @@ pub struct ExperimentArgs {
     /// Write the summary JSON here.
     #[arg(long)]
     summary: Option<PathBuf>,
+    /// Write a Rerun recording here (.rrd): maps, curricula, curves per strategy and seed.
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 impl ExperimentArgs {
@@ -65,7 +71,7 @@ impl ExperimentArgs {
             mc_rollouts: self.mc_rollouts,
             tol: self.tol,
             learner_start: self.learner_start,
-            keep_weights: false,
+            keep_weights: self.out.is_some(),
         }
         .check()?;
         let started = std::time::Instant::now();
@@ -79,13 +85,42 @@ impl ExperimentArgs {
             experiment.n_runs(),
             started.elapsed().as_secs_f64()
         );
+        let doc = Summary {
+            ilirl_version: env!("CARGO_PKG_VERSION"),
+            seed: experiment.seed,
+            seeds: experiment.seeds,
+            experiments: vec![summary],
+        };
+        if let Some(path) = &self.out {
+            let (_, label) = recording::prefix_and_label(&experiment);
+            let layout = [recording::layout_entry(
+                &experiment,
+                String::new(),
+                label.clone(),
+            )];
+            let id = format!(
+                "ilirl-experiment-{}-seed{}-{}",
+                experiment.env.name(),
+                experiment.seed,
+                experiment.seeds
+            );
+            let recorder = Recorder::create(
+                path,
+                &id,
+                &format!("ilirl experiment: {label}"),
+                blueprint(&layout),
+            )?;
+            recorder.log_properties("experiment", experiment.seed, &format!("{experiment:?}"))?;
+            recording::record_experiment(&recorder, "", &label, &result, &doc.experiments[0])?;
+            recorder.log_tables(&render(&doc.experiments[0]))?;
+            recorder.finish()?;
+            eprintln!(
+                "recording written to {} (open it with: rerun {})",
+                path.display(),
+                path.display()
+            );
+        }
         if let Some(path) = &self.summary {
-            let doc = Summary {
-                ilirl_version: env!("CARGO_PKG_VERSION"),
-                seed: experiment.seed,
-                seeds: experiment.seeds,
-                experiments: vec![summary],
-            };
             atomic::write_bytes(path, &serde_json::to_vec_pretty(&doc)?)?;
             eprintln!("summary written to {}", path.display());
         }

@@ -2,6 +2,7 @@
 //! this module. Uses everything below; nothing imports it but `main`.
 
 mod bench;
+mod check;
 mod experiment;
 mod mdp;
 mod paper;
@@ -12,7 +13,8 @@ use clap::{Parser, Subcommand};
 /// Interaction-limited inverse reinforcement learning: curriculum (CIRL) and self-paced (SPIRL)
 /// MaxEnt IRL on the paper's environments.
 ///
-/// With no subcommand, runs the main job: `ilirl paper` on built-in defaults.
+/// With no subcommand, runs the main job: `ilirl paper` on built-in defaults, recorded to
+/// recordings/paper.rrd.
 #[derive(Debug, Parser)]
 #[command(name = "ilirl", version, propagate_version = true)]
 pub struct Cli {
@@ -27,16 +29,20 @@ enum Command {
     #[command(subcommand)]
     Mdp(mdp::MdpCommand),
     Bench(bench::BenchArgs),
+    Check(check::CheckArgs),
 }
 
 impl Cli {
-    pub fn run(self) -> anyhow::Result<()> {
+    /// Run the command; `Err` is a usage, input or file error (exit code 2).
+    pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
+        let ok = std::process::ExitCode::SUCCESS;
         match self.command {
-            None => paper::PaperArgs::default().run(),
-            Some(Command::Experiment(a)) => a.run(),
-            Some(Command::Paper(a)) => a.run(),
-            Some(Command::Mdp(a)) => a.run(),
-            Some(Command::Bench(a)) => a.run(),
+            None => paper::PaperArgs::main_job().run().map(|()| ok),
+            Some(Command::Experiment(a)) => a.run().map(|()| ok),
+            Some(Command::Paper(a)) => a.run().map(|()| ok),
+            Some(Command::Mdp(a)) => a.run().map(|()| ok),
+            Some(Command::Bench(a)) => a.run().map(|()| ok),
+            Some(Command::Check(a)) => a.run(),
         }
     }
 }

@@ -8,8 +8,10 @@ use clap::Args;
 use super::{parse_learner_start, progress, with_threads};
 use crate::experiment::paper::{PaperParams, render_tables};
 use crate::experiment::summary::{Summary, summarise};
-use crate::experiment::{Experiment, run};
+use crate::experiment::{Experiment, ExperimentParams, recording, run};
 use crate::io::atomic;
+use crate::record::Recorder;
+use crate::record::log::blueprint;
 use crate::teach::LearnerStart;
 
 /// Run the paper's Tables 1-6 and its Monte-Carlo figures, and print them as Markdown: mean ±
@@ -47,6 +49,9 @@ pub struct PaperArgs {
     /// Write the summary JSON here.
     #[arg(long)]
     summary: Option<PathBuf>,
+    /// Write a Rerun recording of every experiment here (.rrd), one tab per experiment.
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 impl Default for PaperArgs {
@@ -62,11 +67,20 @@ impl Default for PaperArgs {
             tol: p.tol,
             threads: None,
             summary: None,
+            out: None,
         }
     }
 }
 
 impl PaperArgs {
+    /// The main job (`ilirl` with no arguments): the defaults, recorded to recordings/paper.rrd.
+    pub fn main_job() -> Self {
+        PaperArgs {
+            out: Some(PathBuf::from("recordings/paper.rrd")),
+            ..PaperArgs::default()
+        }
+    }
+
     pub fn run(self) -> anyhow::Result<()> {
         let params = PaperParams {
             seeds: self.seeds,
@@ -80,7 +94,13 @@ impl PaperArgs {
         let experiments: Vec<Experiment> = params
             .experiments()
             .into_iter()
-            .map(|e| e.check())
+            .map(|e| {
+                ExperimentParams {
+                    keep_weights: self.out.is_some(),
+                    ..e
+                }
+                .check()
+            })
             .collect::<anyhow::Result<_>>()
             .context("paper settings")?;
         if experiments.is_empty() {
@@ -89,16 +109,51 @@ impl PaperArgs {
         let total: usize = experiments.iter().map(Experiment::n_runs).sum();
         let started = std::time::Instant::now();
         let bar = progress::bar(total, "paper");
+        let recorder = match &self.out {
+            Some(path) => {
+                let layout: Vec<_> = experiments
+                    .iter()
+                    .map(|e| {
+                        let (prefix, label) = recording::prefix_and_label(e);
+                        recording::layout_entry(e, prefix, label)
+                    })
+                    .collect();
+                let id = format!(
+                    "ilirl-paper-seed{}-{}-{:?}",
+                    params.seed, params.seeds, params.learner_start
+                );
+                let r =
+                    Recorder::create(path, &id, "ilirl paper: every table", blueprint(&layout))?;
+                r.log_properties("paper", params.seed, &format!("{params:?}"))?;
+                Some(r)
+            }
+            None => None,
+        };
         let mut summaries = Vec::new();
         let mut timings = Vec::new();
         for e in &experiments {
             let t = std::time::Instant::now();
             let result = with_threads(self.threads, || run(e, &|| bar.inc(1)))??;
-            summaries.push(summarise(&result));
+            let summary = summarise(&result);
+            if let Some(r) = &recorder {
+                let (prefix, label) = recording::prefix_and_label(e);
+                recording::record_experiment(r, &prefix, &label, &result, &summary)?;
+            }
+            summaries.push(summary);
             timings.push((e.env.name(), e.variant.label(), t.elapsed().as_secs_f64()));
         }
         bar.finish_and_clear();
-        print!("{}", render_tables(&summaries));
+        let tables = render_tables(&summaries);
+        print!("{tables}");
+        if let (Some(r), Some(path)) = (recorder, &self.out) {
+            r.log_tables(&tables)?;
+            r.finish()?;
+            eprintln!(
+                "recording written to {} (open it with: rerun {})",
+                path.display(),
+                path.display()
+            );
+        }
         for (env, variant, secs) in &timings {
             eprintln!("  {env:6} {variant:40} {secs:7.2} s");
         }

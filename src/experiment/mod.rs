@@ -4,6 +4,7 @@
 
 pub mod env;
 pub mod paper;
+pub mod recording;
 pub mod run;
 pub mod stats;
 pub mod summary;

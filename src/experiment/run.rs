@@ -31,7 +31,7 @@ pub struct ExperimentParams {
     /// Soft value iteration tolerance (bound on the value error).
     pub tol: f64,
     pub learner_start: LearnerStart,
-    /// Keep every w_t (for recordings of the learned reward).
+    /// Keep every w_t of seed index 0 (for recordings of the learned reward).
     pub keep_weights: bool,
 }
 
@@ -85,18 +85,11 @@ impl ExperimentParams {
         }
         .check()
         .context("--tol")?;
-        let (n_demos, d) = match env {
-            EnvName::Hanoi => (crate::mdp::hanoi::N_STATES, crate::mdp::hanoi::N_STATES),
-            _ => (100, crate::mdp::grid::BLOCKS * crate::mdp::grid::BLOCKS),
+        let n_demos = match env {
+            EnvName::Hanoi => crate::mdp::hanoi::N_STATES,
+            _ => crate::mdp::grid::demo_starts().len(),
         };
-        let per_history = (n_demos as u64 + 1) * 2 * 8
-            + n_demos as u64 * 24
-            + if self.keep_weights {
-                n_demos as u64 * d as u64 * 8
-            } else {
-                0
-            }
-            + 256;
+        let per_history = (n_demos as u64 + 1) * 2 * 8 + n_demos as u64 * 24 + 256;
         let bytes = per_history
             .saturating_mul(self.seeds as u64)
             .saturating_mul(strategies.len() as u64);

@@ -44,7 +44,7 @@ pub struct History {
     pub taken: Vec<Vec<usize>>,
     /// SPIRL's lambda at each step (empty for other strategies).
     pub lambda: Vec<f64>,
-    /// w_t after each step, when asked for (`keep_weights`).
+    /// w_0, w_1, ..., w_T, when asked for (`keep_weights`).
     pub weights: Vec<Vec<f64>>,
     /// w_T.
     pub final_weights: Vec<f64>,
@@ -76,8 +76,11 @@ pub fn train(
     let mdp = &task.mdp;
     let n = task.n_demos();
     let h = task.horizon;
-    let mut learner = MaxEntLearner::new(mdp, w0, config.soft_vi, config.rate)?;
     let mut history = History::default();
+    if config.keep_weights {
+        history.weights.push(w0.clone());
+    }
+    let mut learner = MaxEntLearner::new(mdp, w0, config.soft_vi, config.rate)?;
     let mut p_values = vec![0.0; mdp.policy_pattern().1.len()];
     let order = match strategy {
         Strategy::Teacher(t) => t.order(task, order_rng),
