@@ -7,5 +7,6 @@ pub mod experiment;
 pub mod io;
 pub mod irl;
 pub mod mdp;
+pub mod robot;
 pub mod seed;
 pub mod teach;

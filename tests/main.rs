@@ -5,4 +5,5 @@ mod common;
 mod determinism;
 mod irl;
 mod mdp;
+mod robot;
 mod teach;
