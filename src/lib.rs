@@ -9,4 +9,5 @@ pub mod irl;
 pub mod mdp;
 pub mod robot;
 pub mod seed;
+pub mod sim;
 pub mod teach;
