@@ -8,5 +8,7 @@ pub mod io;
 pub mod irl;
 pub mod mdp;
 pub mod record;
+pub mod robot;
 pub mod seed;
+pub mod sim;
 pub mod teach;

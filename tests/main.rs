@@ -6,4 +6,5 @@ mod determinism;
 mod irl;
 mod mdp;
 mod record;
+mod robot;
 mod teach;

@@ -1,0 +1,493 @@
+//! The Panda model: FK against Franka's DH table, IK, URDF loader errors; the rapier scene.
+
+use std::f64::consts::FRAC_PI_2;
+
+use ilirl::robot::{
+    self, DOF, FLANGE_LINK, Ik, IkParams, JointLimitError, KinematicsError, PANDA_JOINTS,
+    SerialChain,
+};
+use nalgebra::{Matrix4, Vector3};
+use rand::Rng;
+
+/// Craig's modified DH: T = RotX(alpha) TransX(a) RotZ(theta) TransZ(d).
+fn mdh(a: f64, d: f64, alpha: f64, theta: f64) -> Matrix4<f64> {
+    let (sa, ca) = alpha.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    Matrix4::new(
+        ct,
+        -st,
+        0.0,
+        a, //
+        st * ca,
+        ct * ca,
+        -sa,
+        -d * sa, //
+        st * sa,
+        ct * sa,
+        ca,
+        d * ca, //
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    )
+}
+
+/// Flange pose from Franka's published table (a, d, alpha per joint; flange d = 0.107).
+fn franka_dh_flange(q: &[f64]) -> Matrix4<f64> {
+    const TABLE: [(f64, f64, f64); 7] = [
+        (0.0, 0.333, 0.0),
+        (0.0, 0.0, -FRAC_PI_2),
+        (0.0, 0.316, FRAC_PI_2),
+        (0.0825, 0.0, FRAC_PI_2),
+        (-0.0825, 0.384, -FRAC_PI_2),
+        (0.0, 0.0, FRAC_PI_2),
+        (0.088, 0.0, FRAC_PI_2),
+    ];
+    let mut t = Matrix4::<f64>::identity();
+    for (&(a, d, alpha), &qi) in TABLE.iter().zip(q) {
+        t *= mdh(a, d, alpha, qi);
+    }
+    t * mdh(0.0, 0.107, 0.0, 0.0)
+}
+
+fn random_q(rng: &mut impl Rng, chain: &SerialChain) -> Vec<f64> {
+    chain
+        .limits()
+        .iter()
+        .map(|l| rng.gen_range(l.lower_rad..=l.upper_rad))
+        .collect()
+}
+
+#[test]
+fn urdf_limits_are_frankas() {
+    let chain = SerialChain::from_file(
+        std::path::Path::new(robot::PANDA_SPOON_URDF_PATH),
+        robot::BASE_LINK,
+        robot::BOWL_FRAME,
+        &PANDA_JOINTS,
+    )
+    .unwrap();
+    assert_eq!(chain.dof(), DOF);
+    assert_eq!(chain.joint_names(), PANDA_JOINTS);
+    let l = chain.limits();
+    assert_eq!((l[3].lower_rad, l[3].upper_rad), (-3.0718, -0.0698));
+    assert_eq!((l[5].lower_rad, l[5].upper_rad), (-0.0175, 3.7525));
+    assert_eq!(l[0].effort_nm, 87.0);
+    assert_eq!(l[6].effort_nm, 12.0);
+    assert_eq!(l[6].velocity_rad_per_s, 2.61);
+}
+
+#[test]
+fn flange_fk_matches_franka_dh_table() {
+    let chain = robot::panda_chain().unwrap();
+    let mut rng = ilirl::seed::stream(1, "test-fk", 0);
+    let mut worst: f64 = 0.0;
+    for _ in 0..200 {
+        let q = random_q(&mut rng, &chain);
+        chain.check_limits(&q).unwrap();
+        let ours = chain.link_pose(FLANGE_LINK, &q).unwrap().to_homogeneous();
+        let dh = franka_dh_flange(&q);
+        worst = worst.max((ours - dh).abs().max());
+    }
+    // Both are exact transforms of the same table: agreement to rounding, far below 1 mm.
+    assert!(worst < 1e-9, "largest FK element difference {worst}");
+}
+
+#[test]
+fn joint_limit_error_names_the_joint() {
+    let chain = robot::panda_chain().unwrap();
+    let mut q = robot::Q_TYPICAL;
+    q[3] = 0.1;
+    match chain.check_limits(&q) {
+        Err(KinematicsError::JointLimit(JointLimitError {
+            joint,
+            position,
+            min,
+            max,
+        })) => {
+            assert_eq!(joint, "panda_joint4");
+            assert_eq!((position, min, max), (0.1, -3.0718, -0.0698));
+        }
+        other => panic!("expected a joint limit error, got {other:?}"),
+    }
+    assert!(matches!(
+        chain.link_pose(FLANGE_LINK, &q[..6]),
+        Err(KinematicsError::WrongDof {
+            expected: 7,
+            got: 6
+        })
+    ));
+}
+
+fn malformed(from: &str, to: &str) -> String {
+    let text = robot::PANDA_SPOON_URDF;
+    assert!(text.contains(from), "test setup: {from:?} not in the URDF");
+    text.replacen(from, to, 1)
+}
+
+#[test]
+fn malformed_urdfs_get_errors_naming_the_element() {
+    // Missing link: the tip frame is gone.
+    let text = malformed(
+        r#"<link name="spoon_bowl_center">"#,
+        r#"<link name="spoon_bowl_centre">"#,
+    );
+    let e = robot::panda_chain_from_str(&text).unwrap_err();
+    assert!(
+        matches!(&e, KinematicsError::MissingLink { link, .. } if link == "spoon_bowl_center"),
+        "{e}"
+    );
+    // Missing joint: joint 3 renamed.
+    let text = malformed(
+        r#"<joint name="panda_joint3" type="revolute">"#,
+        r#"<joint name="panda_joint3b" type="revolute">"#,
+    );
+    let e = robot::panda_chain_from_str(&text).unwrap_err();
+    assert!(
+        matches!(&e, KinematicsError::MissingJoint { joint, .. } if joint == "panda_joint3"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("panda_joint3b"), "{e}");
+    // Non-revolute where revolute is expected.
+    let text = malformed(
+        r#"<joint name="panda_joint5" type="revolute">"#,
+        r#"<joint name="panda_joint5" type="prismatic">"#,
+    );
+    let e = robot::panda_chain_from_str(&text).unwrap_err();
+    assert!(
+        matches!(&e, KinematicsError::NotRevolute { joint, found } if joint == "panda_joint5" && found == "prismatic"),
+        "{e}"
+    );
+    // NaN in a joint origin.
+    let text = malformed(
+        r#"<origin xyz="0 -0.316 0" rpy="1.5707963267948966 0 0"/>"#,
+        r#"<origin xyz="0 NaN 0" rpy="1.5707963267948966 0 0"/>"#,
+    );
+    let e = robot::panda_chain_from_str(&text).unwrap_err();
+    assert!(
+        matches!(&e, KinematicsError::NonFiniteOrigin { joint, attribute: "xyz", .. } if joint == "panda_joint3"),
+        "{e}"
+    );
+    // A link referenced by a joint but never declared.
+    let text = malformed(
+        r#"<parent link="panda_link4"/>"#,
+        r#"<parent link="panda_link4x"/>"#,
+    );
+    let e = robot::panda_chain_from_str(&text).unwrap_err();
+    assert!(
+        matches!(&e, KinematicsError::MissingLink { link, needed_by } if link == "panda_link4x" && needed_by.contains("panda_joint5")),
+        "{e}"
+    );
+    // Not XML at all.
+    let e = robot::panda_chain_from_str("<robot name=").unwrap_err();
+    assert!(matches!(e, KinematicsError::Parse { .. }), "{e}");
+}
+
+#[test]
+fn file_errors_name_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nope.urdf");
+    let e = SerialChain::from_file(&missing, "a", "b", &[]).unwrap_err();
+    assert!(matches!(e, KinematicsError::Read { .. }), "{e}");
+    assert!(e.to_string().contains("nope.urdf"), "{e}");
+
+    let bad = dir.path().join("bad.urdf");
+    std::fs::write(
+        &bad,
+        malformed(
+            r#"<joint name="panda_joint2" type="revolute">"#,
+            r#"<joint name="panda_joint2" type="continuous">"#,
+        ),
+    )
+    .unwrap();
+    let e = SerialChain::from_file(&bad, robot::BASE_LINK, robot::BOWL_FRAME, &PANDA_JOINTS)
+        .unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("bad.urdf") && text.contains("panda_joint2"),
+        "{text}"
+    );
+}
+
+/// Random horizontal-spoon configurations: IK from a random start around the typical pose
+/// to the bowl position of that start.
+fn horizontal_configurations(chain: &SerialChain, n: usize, seed: u64) -> Vec<Vec<f64>> {
+    let ik = Ik::default();
+    let mut rng = ilirl::seed::stream(seed, "test-ik-targets", 0);
+    let limits = chain.limits();
+    let mut found = Vec::new();
+    let mut attempts = 0;
+    while found.len() < n {
+        attempts += 1;
+        assert!(attempts < 3 * n, "too few horizontal configurations found");
+        let q: Vec<f64> = robot::Q_TYPICAL
+            .iter()
+            .zip(&limits)
+            .map(|(&q0, l)| (q0 + rng.gen_range(-0.6..0.6)).clamp(l.lower_rad, l.upper_rad))
+            .collect();
+        let target = chain.tip_pose(&q).unwrap().translation.vector;
+        if let Ok(qh) = chain.ik_horizontal(target, &q, &ik) {
+            found.push(qh);
+        }
+    }
+    found
+}
+
+#[test]
+fn ik_reaches_random_horizontal_targets_within_limits() {
+    let chain = robot::panda_chain().unwrap();
+    let ik = Ik::default();
+    let targets = horizontal_configurations(&chain, 40, 3);
+    for qh in &targets {
+        let target = chain.tip_pose(qh).unwrap().translation.vector;
+        // Solve from the typical pose, not from the configuration that generated the target.
+        let q = chain
+            .ik_horizontal(target, &robot::Q_TYPICAL, &ik)
+            .unwrap_or_else(|e| panic!("target {target:?}: {e}"));
+        chain.check_limits(&q).unwrap();
+        let pose = chain.tip_pose(&q).unwrap();
+        let err_m = (pose.translation.vector - target).norm();
+        let tilt_deg = robot::tilt_rad(&pose).to_degrees();
+        assert!(err_m < 1e-3, "position error {err_m} m");
+        assert!(tilt_deg < 1.0, "tilt {tilt_deg} deg");
+    }
+}
+
+#[test]
+fn ik_reports_unreachable_targets() {
+    let chain = robot::panda_chain().unwrap();
+    let ik = IkParams {
+        max_iterations: 200,
+        ..IkParams::default()
+    }
+    .check()
+    .unwrap();
+    let far = Vector3::new(2.0, 0.0, 0.5);
+    let e = chain
+        .ik_horizontal(far, &robot::Q_TYPICAL, &ik)
+        .unwrap_err();
+    assert!(
+        matches!(e, KinematicsError::IkNotConverged { iterations: 200, position_error_m, .. } if position_error_m > 0.5),
+        "{e}"
+    );
+}
+
+// ---------------------------------------------------------------- the rapier scene
+
+mod scene {
+    use ilirl::robot::{self, DOF, Q_TYPICAL};
+    use ilirl::sim::{Scene, SceneParams, SimError};
+    use nalgebra::{Point3, Vector3};
+
+    fn scene_at(q: &[f64; DOF]) -> Scene {
+        let mut scene = Scene::new(&SceneParams::default()).unwrap();
+        scene.set_initial_configuration(q).unwrap();
+        scene
+    }
+
+    /// Ball centre minus its resting point in the tray (bowl frame origin + r along the normal).
+    fn offset_from_rest(scene: &Scene) -> f64 {
+        let rest = scene.spoon_frame() * Point3::new(0.0, 0.0, 0.02);
+        (scene.ball_position() - rest.coords).norm()
+    }
+
+    fn run_secs(scene: &mut Scene, secs: f64, mut each: impl FnMut(&mut Scene, f64)) {
+        let steps = (secs / scene.dt_secs()).round() as usize;
+        for i in 0..steps {
+            each(scene, i as f64 * scene.dt_secs());
+            scene.step();
+        }
+    }
+
+    #[test]
+    fn spoon_frame_agrees_with_our_kinematics() {
+        let scene = scene_at(&Q_TYPICAL);
+        let ours = scene.chain().tip_pose(&Q_TYPICAL).unwrap();
+        let rapier = scene.spoon_frame();
+        assert!((ours.translation.vector - rapier.translation.vector).norm() < 1e-4);
+        assert!(ours.rotation.angle_to(&rapier.rotation) < 1e-4);
+        let q = scene.joint_positions();
+        for k in 0..DOF {
+            assert!((q[k] - Q_TYPICAL[k]).abs() < 1e-5, "joint {k}: {}", q[k]);
+        }
+        assert!(
+            robot::tilt_rad(&rapier).to_degrees() < 1.0,
+            "typical pose is horizontal"
+        );
+        assert!(scene.ball_in_spoon());
+        assert!(!scene.ball_in_cup());
+    }
+
+    #[test]
+    fn horizontal_spoon_keeps_the_ball() {
+        let mut scene = scene_at(&Q_TYPICAL);
+        let mut worst: f64 = 0.0;
+        run_secs(&mut scene, 2.0, |s, _| {
+            worst = worst.max(offset_from_rest(s))
+        });
+        assert!(worst < 0.03, "ball moved {worst} m from the tray centre");
+        assert!(scene.ball_in_spoon());
+    }
+
+    /// Tilts the spoon by raising joint 6 by `tilt_rad` over 0.5 s, then holds 1 s.
+    fn tilt_run(tilt_rad: f64) -> (Scene, Vec<[u64; 3]>) {
+        let mut scene = scene_at(&Q_TYPICAL);
+        let mut trajectory = Vec::new();
+        run_secs(&mut scene, 1.5, |s, t| {
+            let mut q = Q_TYPICAL;
+            q[5] += tilt_rad * (t / 0.5).min(1.0);
+            s.set_joint_targets(&q).unwrap();
+            let p = s.ball_position();
+            trajectory.push([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]);
+        });
+        (scene, trajectory)
+    }
+
+    #[test]
+    fn tilting_the_spoon_60_degrees_drops_the_ball() {
+        let (scene, _) = tilt_run(60f64.to_radians());
+        let tilt = robot::tilt_rad(&scene.spoon_frame()).to_degrees();
+        assert!((55.0..65.0).contains(&tilt), "spoon tilt {tilt} deg");
+        assert!(
+            !scene.ball_in_spoon(),
+            "ball still in the tray at {tilt} deg"
+        );
+        // It fell onto the table (top at z = 0).
+        let z = scene.ball_position().z;
+        assert!(
+            (z - 0.02).abs() < 0.005,
+            "ball centre at z = {z} m, not on the table"
+        );
+    }
+
+    #[test]
+    fn tilting_the_spoon_30_degrees_keeps_the_ball() {
+        let (scene, _) = tilt_run(30f64.to_radians());
+        let tilt = robot::tilt_rad(&scene.spoon_frame()).to_degrees();
+        assert!((25.0..35.0).contains(&tilt), "spoon tilt {tilt} deg");
+        assert!(scene.ball_in_spoon(), "ball left the tray at {tilt} deg");
+    }
+
+    #[test]
+    fn same_run_gives_identical_ball_trajectory() {
+        let (_, a) = tilt_run(60f64.to_radians());
+        let (_, b) = tilt_run(60f64.to_radians());
+        assert_eq!(a.len(), b.len());
+        assert!(a == b, "trajectories differ");
+        // And the ball actually moved, so the comparison is not vacuous.
+        assert_ne!(a.first(), a.last());
+    }
+
+    #[test]
+    fn motors_track_targets() {
+        let mut scene = scene_at(&Q_TYPICAL);
+        let delta = [0.3, 0.2, -0.2, 0.3, 0.2, -0.3, 0.4];
+        let mut goal = Q_TYPICAL;
+        for k in 0..DOF {
+            goal[k] += delta[k];
+        }
+        run_secs(&mut scene, 1.0, |s, t| {
+            let mut q = Q_TYPICAL;
+            for k in 0..DOF {
+                q[k] += delta[k] * t;
+            }
+            s.set_joint_targets(&q).unwrap();
+        });
+        scene.set_joint_targets(&goal).unwrap();
+        run_secs(&mut scene, 1.0, |_, _| {});
+        let q = scene.joint_positions();
+        for k in 0..DOF {
+            let err = (q[k] - goal[k]).abs();
+            println!("joint {} tracking error {err:.5} rad", k + 1);
+            assert!(err < 0.01, "joint {} off by {err} rad", k + 1);
+        }
+    }
+
+    #[test]
+    fn bad_scene_inputs_get_clear_errors() {
+        let bad = SceneParams {
+            ball_radius_m: 0.05,
+            ..SceneParams::default()
+        };
+        let e = Scene::new(&bad).err().unwrap();
+        assert!(e.to_string().contains("ball_radius_m"), "{e}");
+        let bad = SceneParams {
+            obstacle_center_m: [0.0, 0.0, 0.2],
+            ..SceneParams::default()
+        };
+        assert!(matches!(
+            Scene::new(&bad),
+            Err(SimError::Position {
+                name: "obstacle_center_m",
+                ..
+            })
+        ));
+        let text = robot::PANDA_SPOON_URDF.replacen(
+            r#"<joint name="panda_joint6" type="revolute">"#,
+            r#"<joint name="panda_joint6" type="fixed">"#,
+            1,
+        );
+        let e = Scene::from_urdf_str(&text, &SceneParams::default())
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("panda_joint6"), "{e}");
+        // A joint naming an undeclared link: an error, not a panic inside rapier3d-urdf.
+        let text = robot::PANDA_SPOON_URDF.replacen(
+            r#"<parent link="panda_link7"/>"#,
+            r#"<parent link="panda_link7x"/>"#,
+            1,
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("broken.urdf");
+        std::fs::write(&path, text).unwrap();
+        let e = Scene::from_urdf_file(&path, &SceneParams::default())
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("broken.urdf") && e.contains("panda_link7x"),
+            "{e}"
+        );
+        let scene = Scene::from_urdf_file(
+            std::path::Path::new(robot::PANDA_SPOON_URDF_PATH),
+            &SceneParams::default(),
+        );
+        assert!(scene.is_ok());
+        let mut scene = Scene::new(&SceneParams::default()).unwrap();
+        let mut q = Q_TYPICAL;
+        q[1] = 2.0;
+        let e = scene.set_initial_configuration(&q).unwrap_err();
+        assert!(e.to_string().contains("panda_joint2"), "{e}");
+    }
+
+    #[test]
+    fn cup_catches_a_dropped_ball_and_only_then_contains_it() {
+        let mut scene = scene_at(&Q_TYPICAL);
+        let c = scene.cup_floor_center();
+        // Dropped 15 cm above the cup floor, 2 cm off-centre: it lands inside and stays.
+        scene
+            .set_ball_position(c + Vector3::new(0.02, 0.0, 0.15))
+            .unwrap();
+        assert!(!scene.ball_in_cup(), "above the rim is not in the cup");
+        run_secs(&mut scene, 1.0, |_, _| {});
+        assert!(scene.ball_in_cup(), "ball at {:?}", scene.ball_position());
+        assert!((scene.ball_position().z - c.z - 0.02).abs() < 0.005);
+        // Dropped beside the cup: it ends on the table, outside.
+        scene
+            .set_ball_position(c + Vector3::new(0.0, 0.15, 0.15))
+            .unwrap();
+        run_secs(&mut scene, 1.0, |_, _| {});
+        assert!(!scene.ball_in_cup(), "ball at {:?}", scene.ball_position());
+        assert!((scene.ball_position().z - 0.02).abs() < 0.005);
+    }
+
+    /// Physics speed in simulated seconds per wall second (run with --release --ignored).
+    #[test]
+    #[ignore]
+    fn physics_speed() {
+        let speed = ilirl::sim::measure_speed(20.0).unwrap();
+        println!("physics speed: {speed:.1} x real time (simulated s per wall s, one thread)");
+        assert!(speed > 1.0);
+    }
+}
