@@ -1,12 +1,7 @@
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn ilirl(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ilirl"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use crate::common::ilirl;
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

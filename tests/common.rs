@@ -1,8 +1,16 @@
-//! Random small MDPs for property tests.
+//! Shared test helpers: random small MDPs for property tests, a dense solver, the binary.
 
 use ilirl::mdp::{Mdp, MdpBuilder};
 use ndarray::Array3;
 use rand::Rng;
+
+/// Run the `ilirl` binary with `args`.
+pub fn ilirl(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_ilirl"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
 
 /// A random MDP: some unavailable pairs, stochastic rows, random features and start.
 pub fn random_mdp(seed: u64, n: usize, a: usize, d: usize, gamma: f64) -> Mdp {

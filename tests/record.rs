@@ -1,13 +1,8 @@
-use std::process::{Command, Output};
+use std::process::Output;
 
 use ilirl::record::read::RrdScalars;
 
-fn ilirl(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ilirl"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use crate::common::ilirl;
 
 fn text(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)

@@ -93,5 +93,13 @@ pub fn record_experiment(
         task: &result.task,
         strategies,
         curricula,
+        state_labels: (result.experiment.env == super::env::EnvName::Hanoi).then(|| {
+            (0..crate::mdp::hanoi::N_STATES)
+                .map(|s| {
+                    let rods = crate::mdp::hanoi::rods_of(s);
+                    format!("rods of disks 1-4 (smallest first): {rods:?}")
+                })
+                .collect()
+        }),
     })
 }

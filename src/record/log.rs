@@ -42,6 +42,8 @@ pub struct ExperimentRecord<'a> {
     pub strategies: Vec<StrategyRecord<'a>>,
     /// The fixed orders of the deterministic teachers, by strategy name.
     pub curricula: Vec<(String, Vec<usize>)>,
+    /// Human-readable state names; when given, the true reward is also logged as a table.
+    pub state_labels: Option<Vec<String>>,
 }
 
 /// A recording being written to a temporary file; [`Recorder::finish`] renames it into place.
@@ -183,6 +185,19 @@ impl Recorder {
                 .with_radii([0.18])
                 .with_colors([rerun::Color::from_rgb(20, 20, 20)]),
         )?;
+        if let Some(labels) = &e.state_labels {
+            let r = state_rewards(&task.mdp, &task.true_weights);
+            let mut table = String::from(
+                "# True reward per state\n\n| state | configuration | reward |\n|---|---|---|\n",
+            );
+            for (s, (label, v)) in labels.iter().zip(&r).enumerate() {
+                table.push_str(&format!("| {s} | {label} | {v:.4} |\n"));
+            }
+            rec.log_static(
+                p("env/reward_table"),
+                &rerun::TextDocument::from_markdown(table),
+            )?;
+        }
         for (name, order) in &e.curricula {
             rec.log_static(
                 p(&format!("curriculum/{name}/map")),
