@@ -9,7 +9,7 @@ fn stderr(o: &Output) -> String {
 
 #[test]
 fn export_then_solve_gives_a_policy_and_feature_expectation() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crate::common::tempdir().unwrap();
     let file = dir.path().join("hanoi.json");
     let f = file.to_str().unwrap();
     let out = ilirl(&["mdp", "export", "hanoi", "--out", f]);
@@ -39,7 +39,7 @@ fn export_then_solve_gives_a_policy_and_feature_expectation() {
 
 #[test]
 fn bad_files_and_parameters_exit_2_with_a_message() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crate::common::tempdir().unwrap();
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, "{\"n_states\": 2,").unwrap();
     let b = bad.to_str().unwrap();
@@ -85,7 +85,7 @@ fn bad_files_and_parameters_exit_2_with_a_message() {
 
 #[test]
 fn experiment_writes_its_summary_atomically() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crate::common::tempdir().unwrap();
     let path = dir.path().join("out").join("s.json");
     let p = path.to_str().unwrap();
     let out = ilirl(&[

@@ -30,7 +30,7 @@ fn record(dir: &std::path::Path, name: &str) -> (std::path::PathBuf, std::path::
 
 #[test]
 fn recordings_hold_the_summary_curves_and_check_gates_on_them() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crate::common::tempdir().unwrap();
     let (rrd, json) = record(dir.path(), "a");
     let leftovers: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
@@ -127,7 +127,7 @@ fn recordings_hold_the_summary_curves_and_check_gates_on_them() {
 
 #[test]
 fn same_seed_same_recorded_numbers() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crate::common::tempdir().unwrap();
     let (a, _) = record(dir.path(), "a");
     let (b, _) = record(dir.path(), "b");
     let (a, b) = (RrdScalars::open(&a).unwrap(), RrdScalars::open(&b).unwrap());

@@ -186,7 +186,7 @@ fn malformed_urdfs_get_errors_naming_the_element() {
 
 #[test]
 fn file_errors_name_the_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crate::common::tempdir().unwrap();
     let missing = dir.path().join("nope.urdf");
     let e = SerialChain::from_file(&missing, "a", "b", &[]).unwrap_err();
     assert!(matches!(e, KinematicsError::Read { .. }), "{e}");
@@ -438,7 +438,7 @@ mod scene {
             r#"<parent link="panda_link7x"/>"#,
             1,
         );
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::common::tempdir().unwrap();
         let path = dir.path().join("broken.urdf");
         std::fs::write(&path, text).unwrap();
         let e = Scene::from_urdf_file(&path, &SceneParams::default())
