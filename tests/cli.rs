@@ -133,6 +133,7 @@ fn every_subcommand_has_help_with_an_example() {
         vec!["mdp", "export"],
         vec!["mdp", "solve"],
         vec!["bench"],
+        vec!["check"],
     ] {
         let mut args = sub.clone();
         args.push("--help");

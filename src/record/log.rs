@@ -48,9 +48,21 @@ pub struct ExperimentRecord<'a> {
 
 /// A recording being written to a temporary file; [`Recorder::finish`] renames it into place.
 pub struct Recorder {
+    // Field order matters: the stream closes its file before the guard removes it.
     rec: RecordingStream,
-    tmp: PathBuf,
+    tmp: PartialFile,
     path: PathBuf,
+}
+
+/// A temporary output file that is removed when dropped, unless it was renamed into place.
+struct PartialFile(Option<PathBuf>);
+
+impl Drop for PartialFile {
+    fn drop(&mut self) {
+        if let Some(p) = self.0.take() {
+            let _ = std::fs::remove_file(p);
+        }
+    }
 }
 
 fn join(prefix: &str, rest: &str) -> String {
@@ -132,7 +144,7 @@ impl Recorder {
         rec.send_recording_name(name)?;
         Ok(Recorder {
             rec,
-            tmp,
+            tmp: PartialFile(Some(tmp)),
             path: path.to_path_buf(),
         })
     }
@@ -320,12 +332,14 @@ impl Recorder {
 
     /// Flush, close and rename the recording into place.
     pub fn finish(self) -> anyhow::Result<()> {
-        let Recorder { rec, tmp, path } = self;
+        let Recorder { rec, mut tmp, path } = self;
+        let partial = tmp.0.clone().unwrap_or_default();
         rec.flush_blocking()
-            .map_err(|e| anyhow::anyhow!("flushing {}: {e}", tmp.display()))?;
+            .map_err(|e| anyhow::anyhow!("flushing {}: {e}", partial.display()))?;
         drop(rec);
-        std::fs::rename(&tmp, &path)
-            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+        std::fs::rename(&partial, &path)
+            .with_context(|| format!("renaming {} to {}", partial.display(), path.display()))?;
+        tmp.0 = None;
         Ok(())
     }
 }
