@@ -3,12 +3,14 @@
 //! See `ARCHITECTURE.md` for the module layers.
 
 pub mod cli;
+pub mod discretise;
 pub mod experiment;
 pub mod io;
 pub mod irl;
 pub mod mdp;
 pub mod record;
 pub mod robot;
+pub mod robotics;
 pub mod seed;
 pub mod sim;
 pub mod teach;

@@ -3,7 +3,9 @@
 mod cli;
 mod common;
 mod determinism;
+mod discretise;
 mod irl;
+mod mcap;
 mod mdp;
 mod record;
 mod robot;

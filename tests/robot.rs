@@ -491,3 +491,125 @@ mod scene {
         assert!(speed > 1.0);
     }
 }
+
+mod demonstrator {
+    use ilirl::io::mcap_ros2;
+    use ilirl::robot::PANDA_JOINTS;
+    use ilirl::robotics::recordings;
+    use ilirl::sim::SceneParams;
+    use ilirl::sim::demo::{DemoParams, EpisodeKind, Phase, record_session};
+
+    fn small() -> DemoParams {
+        DemoParams {
+            demos: 4,
+            explorations: 1,
+            exploration_waypoints: 3,
+            ..DemoParams::default()
+        }
+    }
+
+    #[test]
+    fn demonstrations_deliver_the_ball_and_respect_the_constraints() {
+        let scene = SceneParams::default();
+        let session = record_session(&scene, &small(), 5).unwrap();
+        let c = session.counts();
+        assert_eq!((c.demonstrations, c.explorations), (4, 1));
+        assert_eq!(c.in_cup, 4, "{c:?}");
+        assert_eq!(c.dropped_in_transit, 0, "{c:?}");
+        assert_eq!(c.out_of_limits, 0, "{c:?}");
+        assert!(c.max_transit_tilt_deg < 10.0, "{c:?}");
+        assert!(c.min_clearance_m >= 0.02, "{c:?}");
+        let chain = ilirl::robot::panda_chain().unwrap();
+        for e in &session.episodes {
+            // Samples are 60 Hz, in time order, within the joint limits, and a demonstration
+            // goes settle -> transit -> tip -> hold.
+            assert!(e.samples.windows(2).all(|w| w[1].t_secs > w[0].t_secs));
+            for s in &e.samples {
+                chain.check_limits(&s.q_rad).unwrap();
+            }
+            let phases: Vec<Phase> =
+                e.samples
+                    .iter()
+                    .map(|s| s.phase)
+                    .fold(Vec::new(), |mut v, p| {
+                        if v.last() != Some(&p) {
+                            v.push(p);
+                        }
+                        v
+                    });
+            match e.kind {
+                EpisodeKind::Demonstration => assert_eq!(
+                    phases,
+                    [Phase::Settle, Phase::Transit, Phase::Tip, Phase::Hold]
+                ),
+                EpisodeKind::Exploration => {
+                    assert_eq!(phases, [Phase::Settle, Phase::Transit]);
+                    // Exploration keeps the spoon level the whole time.
+                    assert!(e.samples.iter().all(|s| s.tilt_deg < 10.0));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn same_seed_same_mcap_bytes_and_the_file_reads_back() {
+        let scene = SceneParams::default();
+        let a = record_session(&scene, &small(), 11).unwrap();
+        let b = record_session(&scene, &small(), 11).unwrap();
+        let c = record_session(&scene, &small(), 12).unwrap();
+        let dir = crate::common::tempdir().unwrap();
+        let (pa, pb, pc) = (
+            dir.path().join("a.mcap"),
+            dir.path().join("b.mcap"),
+            dir.path().join("c.mcap"),
+        );
+        recordings::write_mcap(&pa, &a, 11).unwrap();
+        recordings::write_mcap(&pb, &b, 11).unwrap();
+        recordings::write_mcap(&pc, &c, 12).unwrap();
+        let (ba, bb, bc) = (
+            std::fs::read(&pa).unwrap(),
+            std::fs::read(&pb).unwrap(),
+            std::fs::read(&pc).unwrap(),
+        );
+        assert!(ba == bb, "same seed, different bytes");
+        assert!(ba != bc, "another seed gave the same recording");
+        let back = mcap_ros2::read_file(&pa, &PANDA_JOINTS).unwrap();
+        assert_eq!(back.episodes.len(), 5);
+        let total: usize = a.episodes.iter().map(|e| e.samples.len()).sum();
+        assert_eq!(back.samples.len(), total);
+        // Positions come back bit for bit, in order.
+        let first = &a.episodes[0].samples[0];
+        assert_eq!(back.samples[0].position, first.q_rad.to_vec());
+        for (meta, e) in back.episodes.iter().zip(&a.episodes) {
+            assert_eq!(meta.id, e.id);
+            assert_eq!(meta.ball_in_cup, e.ball_in_cup);
+            assert_eq!(
+                meta.kind == mcap_ros2::EpisodeKind::Demonstration,
+                e.kind == EpisodeKind::Demonstration
+            );
+        }
+    }
+
+    #[test]
+    fn impossible_session_parameters_are_errors() {
+        let scene = SceneParams::default();
+        let bad = DemoParams {
+            tip_angle_deg: 30.0,
+            ..small()
+        };
+        let e = record_session(&scene, &bad, 0).unwrap_err();
+        assert!(e.to_string().contains("tip_angle_deg"), "{e}");
+        let bad = DemoParams {
+            max_joint_speed_rad_s: 5.0,
+            ..small()
+        };
+        let e = record_session(&scene, &bad, 0).unwrap_err();
+        assert!(e.to_string().contains("max_joint_speed_rad_s"), "{e}");
+        let bad_scene = SceneParams {
+            obstacle_center_m: [f64::NAN, 0.0, 0.1],
+            ..SceneParams::default()
+        };
+        let e = record_session(&bad_scene, &small(), 0).unwrap_err();
+        assert!(e.to_string().contains("obstacle_center_m"), "{e}");
+    }
+}

@@ -7,6 +7,7 @@ mod experiment;
 mod mdp;
 mod paper;
 mod progress;
+mod simulate;
 
 use clap::{Parser, Subcommand};
 
@@ -30,6 +31,7 @@ enum Command {
     Mdp(mdp::MdpCommand),
     Bench(bench::BenchArgs),
     Check(check::CheckArgs),
+    Simulate(simulate::SimulateArgs),
 }
 
 impl Cli {
@@ -43,6 +45,7 @@ impl Cli {
             Some(Command::Mdp(a)) => a.run().map(|()| ok),
             Some(Command::Bench(a)) => a.run().map(|()| ok),
             Some(Command::Check(a)) => a.run(),
+            Some(Command::Simulate(a)) => a.run().map(|()| ok),
         }
     }
 }

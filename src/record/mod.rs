@@ -10,5 +10,6 @@ pub mod check;
 pub mod colour;
 pub mod log;
 pub mod read;
+pub mod robot;
 
 pub use log::{ExperimentRecord, Recorder, StrategyRecord};

@@ -106,6 +106,8 @@ pub enum KinematicsError {
     JointLimit(#[from] JointLimitError),
     #[error("IK target position {target:?} is not finite")]
     NonFiniteTarget { target: [f64; 3] },
+    #[error("IK tray normal {normal:?} must be finite and non-zero")]
+    BadNormal { normal: [f64; 3] },
     #[error("IK parameter {name} = {value} is out of range: expected {expected}")]
     IkParameter {
         name: &'static str,
@@ -516,12 +518,34 @@ impl SerialChain {
         q_seed_rad: &[f64],
         ik: &Ik,
     ) -> Result<Vec<f64>, KinematicsError> {
+        self.ik_pointing(target_m, Vector3::z(), q_seed_rad, ik)
+    }
+
+    /// Inverse kinematics of the tip: its origin at `target_m` and its z axis along `normal`
+    /// (any non-zero direction, normalised here), rotation about that axis free. With
+    /// `normal` = +z this is [`Self::ik_horizontal`]; tilted normals tip the tray about its own
+    /// centre, which is how the demonstrator pours the ball.
+    pub fn ik_pointing(
+        &self,
+        target_m: Vector3<f64>,
+        normal: Vector3<f64>,
+        q_seed_rad: &[f64],
+        ik: &Ik,
+    ) -> Result<Vec<f64>, KinematicsError> {
         self.check_angles(q_seed_rad)?;
         if target_m.iter().any(|v| !v.is_finite()) {
             return Err(KinematicsError::NonFiniteTarget {
                 target: [target_m.x, target_m.y, target_m.z],
             });
         }
+        let Some(up) = normal
+            .try_normalize(1e-12)
+            .filter(|u| u.iter().all(|v| v.is_finite()))
+        else {
+            return Err(KinematicsError::BadNormal {
+                normal: [normal.x, normal.y, normal.z],
+            });
+        };
         let n = self.dof();
         let limits = self.limits();
         let clamp = |q: &mut DVector<f64>| {
@@ -531,7 +555,6 @@ impl SerialChain {
         };
         let mut q = DVector::from_column_slice(q_seed_rad);
         clamp(&mut q);
-        let up = Vector3::z();
         let lambda2 = ik.damping * ik.damping;
         let mut last = (f64::INFINITY, f64::INFINITY);
         for _ in 0..ik.max_iterations {

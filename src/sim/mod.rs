@@ -35,6 +35,8 @@
 //! * Gravity (0, 0, -9.81): the URDF and the world are z-up. The table top is the plane z = 0,
 //!   on which the robot base stands at the origin.
 
+pub mod demo;
+
 use std::time::Instant;
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
@@ -46,7 +48,7 @@ use crate::robot::{self, DOF, KinematicsError, SerialChain};
 /// Errors of scene construction and use.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
-    #[error("scene parameter {name} = {value} is out of range: expected {expected}")]
+    #[error("simulation parameter {name} = {value} is out of range: expected {expected}")]
     Parameter {
         name: &'static str,
         value: f64,
@@ -74,6 +76,8 @@ pub enum SimError {
     MissingInRapier { what: &'static str, name: String },
     #[error(transparent)]
     Kinematics(#[from] KinematicsError),
+    #[error("planning failed: {what}")]
+    Planning { what: &'static str },
 }
 
 /// Unchecked scene settings; [`Scene::new`] validates them.
@@ -619,6 +623,19 @@ impl Scene {
             Some(b) => pose_from_rapier(b.position()).translation.vector,
             None => Vector3::repeat(f64::NAN),
         }
+    }
+
+    /// World pose of the ball (its orientation shows the rolling), metres.
+    pub fn ball_pose(&self) -> Isometry3<f64> {
+        match self.world.bodies.get(self.ball) {
+            Some(b) => pose_from_rapier(b.position()),
+            None => Isometry3::translation(f64::NAN, f64::NAN, f64::NAN),
+        }
+    }
+
+    /// Cup inner radius and wall height, metres.
+    pub fn cup_size(&self) -> (f64, f64) {
+        (self.cup_inner_radius_m, self.cup_height_m)
     }
 
     /// Teleports the ball, at rest, to `p_m` (world, metres); e.g. above the cup in tests.

@@ -1,0 +1,162 @@
+//! `ilirl simulate`: the scripted demonstrator and the free-recording phase in the simulator.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+
+use crate::robotics::recordings;
+use crate::sim::SceneParams;
+use crate::sim::demo::{DemoParams, EpisodeKind, record_session};
+
+/// Simulate the robot experiment's recordings: exploration episodes (spoon horizontal, no
+/// task) and scripted demonstrations that carry the ball around the obstacle and tip it into
+/// the cup. Prints the outcome counts.
+///
+/// Example: ilirl simulate --demos 33 --seed 0 --out recordings/panda_demos.mcap
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Number of demonstrations.
+    #[arg(long, default_value_t = 33)]
+    demos: usize,
+    /// Number of exploration episodes (the free-recording phase).
+    #[arg(long, default_value_t = 12)]
+    explorations: usize,
+    /// Run seed: decides every start pose, route and exploration path.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Where to write the MCAP recording (ROS 2 profile).
+    #[arg(long, default_value = "recordings/panda_demos.mcap")]
+    out: PathBuf,
+    /// Also write the outcome counts as JSON.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+    /// Also write a Rerun recording of the session (robot from the URDF, ball, scene).
+    #[arg(long)]
+    rrd: Option<PathBuf>,
+}
+
+impl SimulateArgs {
+    pub fn run(self) -> anyhow::Result<()> {
+        let params = DemoParams {
+            demos: self.demos,
+            explorations: self.explorations,
+            ..DemoParams::default()
+        };
+        let scene = SceneParams::default();
+        let start = Instant::now();
+        let session =
+            super::with_threads(self.threads, || record_session(&scene, &params, self.seed))??;
+        let wall = start.elapsed().as_secs_f64();
+        let c = session.counts();
+        let simulated: f64 = session
+            .episodes
+            .iter()
+            .map(|e| e.samples.last().map_or(0.0, |s| s.t_secs))
+            .sum();
+        println!(
+            "simulated {} explorations and {} demonstrations: {:.0} s of robot time in {:.1} s \
+             ({} samples)",
+            c.explorations, c.demonstrations, simulated, wall, c.samples
+        );
+        println!(
+            "ball in cup: {}/{} demonstrations; dropped in transit: {}; out of joint limits: {}; \
+             transit tilt >= 10 deg: {} (largest {:.2} deg); smallest planned clearance {:.3} m",
+            c.in_cup,
+            c.demonstrations,
+            c.dropped_in_transit,
+            c.out_of_limits,
+            c.tilted_over_10_deg,
+            c.max_transit_tilt_deg,
+            c.min_clearance_m
+        );
+        for e in session.demonstrations() {
+            if !e.ball_in_cup || e.dropped_in_transit {
+                let last = e.samples.last().map(|s| s.ball.translation.vector);
+                println!(
+                    "  demonstration {} ({}): in cup {}, dropped {}, ball at {:?}",
+                    e.id,
+                    e.route.map_or("-", |r| r.as_str()),
+                    e.ball_in_cup,
+                    e.dropped_in_transit,
+                    last.map(|p| [p.x, p.y, p.z])
+                );
+            }
+        }
+        for e in session
+            .episodes
+            .iter()
+            .filter(|e| e.kind == EpisodeKind::Exploration)
+        {
+            if e.dropped_in_transit {
+                println!("  exploration {} dropped the ball", e.id);
+            }
+        }
+        if let Some(path) = &self.summary {
+            let routes = |r: &str| {
+                session
+                    .demonstrations()
+                    .filter(|e| e.route.map(|x| x.as_str()) == Some(r))
+                    .count()
+            };
+            let json = serde_json::json!({
+                "seed": self.seed,
+                "demonstrations": c.demonstrations,
+                "explorations": c.explorations,
+                "ball_in_cup": c.in_cup,
+                "dropped_in_transit": c.dropped_in_transit,
+                "out_of_joint_limits": c.out_of_limits,
+                "transit_tilt_over_10_deg": c.tilted_over_10_deg,
+                "max_transit_tilt_deg": c.max_transit_tilt_deg,
+                "min_planned_clearance_m": c.min_clearance_m,
+                "samples": c.samples,
+                "simulated_secs": simulated,
+                "routes": {
+                    "over": routes("over"),
+                    "near-side": routes("near-side"),
+                    "far-side": routes("far-side"),
+                },
+            });
+            crate::io::atomic::write_bytes(path, serde_json::to_string_pretty(&json)?.as_bytes())?;
+        }
+        let t = Instant::now();
+        recordings::write_mcap(&self.out, &session, self.seed)?;
+        println!(
+            "wrote {} ({} bytes) in {:.1} s",
+            self.out.display(),
+            std::fs::metadata(&self.out).map_or(0, |m| m.len()),
+            t.elapsed().as_secs_f64()
+        );
+        if let Some(path) = &self.rrd {
+            let t = Instant::now();
+            recordings::write_rrd(path, &session, &scene, self.seed, &self.command_line())?;
+            println!(
+                "wrote {} in {:.1} s; open it with: rerun {}",
+                path.display(),
+                t.elapsed().as_secs_f64(),
+                path.display()
+            );
+        }
+        Ok(())
+    }
+
+    fn command_line(&self) -> String {
+        let mut c = format!(
+            "ilirl simulate --demos {} --explorations {} --seed {} --out {}",
+            self.demos,
+            self.explorations,
+            self.seed,
+            self.out.display()
+        );
+        if let Some(p) = &self.summary {
+            c.push_str(&format!(" --summary {}", p.display()));
+        }
+        if let Some(p) = &self.rrd {
+            c.push_str(&format!(" --rrd {}", p.display()));
+        }
+        c
+    }
+}

@@ -1,0 +1,227 @@
+//! The robot recordings in Rerun: the Panda from our URDF through Rerun's own URDF importer,
+//! its joint transforms over the `sim_time` timeline, the ball and tray of every episode, the
+//! table, cup and obstacle.
+//!
+//! Episodes are laid end to end on one `sim_time` clock (the same clock as the MCAP stamps,
+//! counted from the first sample), so one robot replays the whole session while every episode
+//! keeps its own entity (`episodes/demo-07`, `episodes/explore-03`) with its ball and its
+//! static paths.
+
+use anyhow::Context;
+use nalgebra::Vector3;
+use rerun::blueprint::{Blueprint, Horizontal, Spatial3DView, TimeSeriesView, Vertical};
+use rerun::external::re_importer::UrdfTree;
+use rerun::external::re_importer::external::urdf_rs;
+
+use super::Recorder;
+use crate::robot::PANDA_JOINTS;
+use crate::sim::SceneParams;
+use crate::sim::demo::{EpisodeKind, Session};
+
+/// Robot transforms are logged every this many recorded samples (60 Hz / 2 = 30 Hz): smooth
+/// playback at half the file size.
+const TRANSFORM_EVERY: usize = 2;
+
+/// Entity path of an episode.
+pub fn episode_path(kind: EpisodeKind, id: u32) -> String {
+    match kind {
+        EpisodeKind::Demonstration => format!("episodes/demo-{id:02}"),
+        EpisodeKind::Exploration => format!("episodes/explore-{id:02}"),
+    }
+}
+
+/// The layout: the 3D scene beside the joint angles and tray tilt.
+pub fn blueprint() -> Blueprint {
+    Blueprint::new(Horizontal::new(vec![
+        // The importer logs visual and collision geometry under separate roots; the
+        // collision capsules hide the visuals, so the view leaves them out (the entity tree
+        // still has them).
+        Spatial3DView::new("robot")
+            .with_origin("/")
+            .with_contents(["+ /**", "- /panda_spoon/collision_geometries/**"])
+            .into(),
+        Vertical::new(vec![
+            TimeSeriesView::new("joint angles (rad)")
+                .with_origin("joints")
+                .into(),
+            TimeSeriesView::new("tray tilt (deg)")
+                .with_origin("tray")
+                .into(),
+        ])
+        .into(),
+    ]))
+}
+
+/// Where the episodes sit on the shared clock: start offset of each, seconds.
+pub fn episode_offsets(session: &Session, gap_secs: f64) -> Vec<f64> {
+    let mut t = 0.0;
+    session
+        .episodes
+        .iter()
+        .map(|e| {
+            let start = t;
+            t += e.samples.last().map_or(0.0, |s| s.t_secs) + gap_secs;
+            start
+        })
+        .collect()
+}
+
+/// Log the static scene: table, cup, obstacle.
+pub fn log_scene(rec: &Recorder, scene: &SceneParams) -> anyhow::Result<()> {
+    let s = rec.stream();
+    s.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+    s.log_static(
+        "scene/table",
+        &rerun::Boxes3D::from_centers_and_half_sizes([(0.35, 0.0, -0.01)], [(0.6, 0.8, 0.01)])
+            .with_colors([rerun::Color::from_rgb(150, 120, 90)])
+            .with_fill_mode(rerun::FillMode::Solid),
+    )?;
+    let [ox, oy, oz] = scene.obstacle_center_m.map(|v| v as f32);
+    let [hx, hy, hz] = scene.obstacle_half_extents_m.map(|v| v as f32);
+    s.log_static(
+        "scene/obstacle",
+        &rerun::Boxes3D::from_centers_and_half_sizes([(ox, oy, oz)], [(hx, hy, hz)])
+            .with_colors([rerun::Color::from_rgb(200, 60, 60)])
+            .with_fill_mode(rerun::FillMode::Solid),
+    )?;
+    let c = Vector3::from(scene.cup_floor_center_m);
+    let r = scene.cup_inner_radius_m;
+    let h = scene.cup_height_m;
+    // The cup as its floor and rim circles plus a few staves (see-through, so the ball shows).
+    let circle = |z: f64| -> Vec<[f32; 3]> {
+        (0..=32)
+            .map(|i| {
+                let a = 2.0 * std::f64::consts::PI * i as f64 / 32.0;
+                [
+                    (c.x + r * a.cos()) as f32,
+                    (c.y + r * a.sin()) as f32,
+                    (c.z + z) as f32,
+                ]
+            })
+            .collect()
+    };
+    let mut strips = vec![circle(0.0), circle(h)];
+    for i in 0..8 {
+        let a = 2.0 * std::f64::consts::PI * i as f64 / 8.0;
+        let (x, y) = ((c.x + r * a.cos()) as f32, (c.y + r * a.sin()) as f32);
+        strips.push(vec![[x, y, c.z as f32], [x, y, (c.z + h) as f32]]);
+    }
+    s.log_static(
+        "scene/cup",
+        &rerun::LineStrips3D::new(strips)
+            .with_colors([rerun::Color::from_rgb(60, 120, 220)])
+            .with_radii([0.003]),
+    )?;
+    Ok(())
+}
+
+/// Log the robot model (Rerun's URDF importer on our URDF text), then every episode: joint
+/// transforms, joint angles, tray tilt and ball over `sim_time`, and each episode's ball and
+/// tray paths as static strips.
+pub fn log_session(
+    rec: &Recorder,
+    urdf_text: &str,
+    session: &Session,
+    gap_secs: f64,
+) -> anyhow::Result<()> {
+    let s = rec.stream();
+    s.log_file_from_contents(
+        "panda_spoon.urdf",
+        std::borrow::Cow::Borrowed(urdf_text.as_bytes()),
+        None,
+        true,
+    )
+    .context("logging the URDF with Rerun's importer")?;
+    // The URDF's root link frame is where the world's (the entity root's implicit frame) is:
+    // the robot base stands at the origin.
+    s.log_static(
+        "transforms/world",
+        &rerun::Transform3D::update_fields()
+            .with_translation([0.0, 0.0, 0.0])
+            .with_quaternion(rerun::Quaternion::IDENTITY)
+            .with_parent_frame("tf#/")
+            .with_child_frame(crate::robot::BASE_LINK),
+    )?;
+    let robot = urdf_rs::read_from_string(urdf_text).context("parsing the URDF for Rerun")?;
+    let tree = UrdfTree::new(robot, None, None).context("building Rerun's URDF tree")?;
+    let joints: Vec<_> = PANDA_JOINTS
+        .iter()
+        .map(|name| {
+            tree.get_joint_by_name(name)
+                .cloned()
+                .with_context(|| format!("the URDF has no joint {name}"))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    for (k, name) in PANDA_JOINTS.iter().enumerate() {
+        let [r, g, b] = super::colour::sequential(k as f64 / (PANDA_JOINTS.len() - 1) as f64);
+        s.log_static(
+            format!("joints/{name}"),
+            &rerun::SeriesLines::new()
+                .with_colors([rerun::Color::from_rgb(r, g, b)])
+                .with_names([*name]),
+        )?;
+    }
+    let offsets = episode_offsets(session, gap_secs);
+    for (e, &t0) in session.episodes.iter().zip(&offsets) {
+        let path = episode_path(e.kind, e.id);
+        let colour = match (e.kind, e.ball_in_cup) {
+            (EpisodeKind::Exploration, _) => rerun::Color::from_rgb(150, 150, 150),
+            (EpisodeKind::Demonstration, true) => rerun::Color::from_rgb(40, 170, 80),
+            (EpisodeKind::Demonstration, false) => rerun::Color::from_rgb(220, 50, 50),
+        };
+        let ball_path: Vec<[f32; 3]> = e
+            .samples
+            .iter()
+            .map(|x| {
+                let p = x.ball.translation.vector;
+                [p.x as f32, p.y as f32, p.z as f32]
+            })
+            .collect();
+        s.log_static(
+            format!("{path}/ball_path"),
+            &rerun::LineStrips3D::new([ball_path])
+                .with_colors([colour])
+                .with_radii([0.002]),
+        )?;
+        let route = e.route.map_or("exploration", |r| r.as_str());
+        s.log_static(
+            format!("{path}/info"),
+            &rerun::TextDocument::new(format!(
+                "{path}: {route}; ball in cup: {}; dropped in transit: {}; largest transit tilt {:.2} deg; {} samples",
+                e.ball_in_cup,
+                e.dropped_in_transit,
+                e.max_transit_tilt_deg,
+                e.samples.len()
+            )),
+        )?;
+        for (k, x) in e.samples.iter().enumerate() {
+            s.set_duration_secs("sim_time", t0 + x.t_secs);
+            let p = x.ball.translation.vector;
+            s.log(
+                format!("{path}/ball"),
+                &rerun::Points3D::new([(p.x as f32, p.y as f32, p.z as f32)])
+                    .with_radii([0.02])
+                    .with_colors([rerun::Color::from_rgb(250, 250, 250)]),
+            )?;
+            s.log("tray/tilt_deg", &rerun::Scalars::single(x.tilt_deg))?;
+            for (name, &q) in PANDA_JOINTS.iter().zip(&x.q_rad) {
+                s.log(format!("joints/{name}"), &rerun::Scalars::single(q))?;
+            }
+            if k % TRANSFORM_EVERY == 0 {
+                for (joint, &q) in joints.iter().zip(&x.q_rad) {
+                    s.log(
+                        "transforms",
+                        &tree.compute_joint_transform(joint, q, false)?,
+                    )?;
+                }
+            }
+        }
+        // The ball disappears between episodes.
+        s.set_duration_secs(
+            "sim_time",
+            t0 + e.samples.last().map_or(0.0, |x| x.t_secs) + 0.5 * gap_secs,
+        );
+        s.log(format!("{path}/ball"), &rerun::Clear::flat())?;
+    }
+    Ok(())
+}

@@ -1,0 +1,111 @@
+//! Between the simulator's episodes and MCAP files: stamps, metadata and joint order.
+
+use std::path::Path;
+
+use crate::io::mcap_ros2::{
+    self, EpisodeKind, EpisodeMeta, JointSample, PoseSample, RecordingInfo,
+};
+use crate::record::{Recorder, robot as record_robot};
+use crate::robot::PANDA_SPOON_URDF;
+use crate::robot::{BASE_LINK, PANDA_JOINTS};
+use crate::sim::SceneParams;
+use crate::sim::demo::{self, Session};
+
+/// Stamp of the first sample: 2020-11-16 00:00:00 UTC (the paper's conference, CoRL 2020), a
+/// fixed date so that recordings are reproducible and look like a robot's wall-clock stamps.
+pub const FIRST_STAMP_NS: u64 = 1_605_484_800 * 1_000_000_000;
+/// Gap between consecutive episodes, nanoseconds (a person resetting the scene).
+pub const EPISODE_GAP_NS: u64 = 2_000_000_000;
+
+fn secs_to_ns(t: f64) -> u64 {
+    (t * 1e9).round() as u64
+}
+
+/// The session's episodes as MCAP episodes: one after another on one clock.
+pub fn to_mcap(session: &Session) -> Vec<mcap_ros2::Episode> {
+    let mut offset = FIRST_STAMP_NS;
+    let mut out = Vec::with_capacity(session.episodes.len());
+    for e in &session.episodes {
+        let stamp = |t: f64| offset + secs_to_ns(t);
+        let joints: Vec<JointSample> = e
+            .samples
+            .iter()
+            .map(|s| JointSample {
+                stamp_ns: stamp(s.t_secs),
+                position: s.q_rad.to_vec(),
+                velocity: s.qdot_rad_s.to_vec(),
+                // The simulator's motors do not report torques the way Franka's sensors do;
+                // an empty effort sequence is what ROS uses for "not measured".
+                effort: Vec::new(),
+            })
+            .collect();
+        let ball: Vec<PoseSample> = e
+            .samples
+            .iter()
+            .map(|s| {
+                let p = s.ball.translation.vector;
+                let q = s.ball.rotation.into_inner();
+                PoseSample {
+                    stamp_ns: stamp(s.t_secs),
+                    position: [p.x, p.y, p.z],
+                    orientation_xyzw: [q.i, q.j, q.k, q.w],
+                }
+            })
+            .collect();
+        let start_ns = offset;
+        let end_ns = joints.last().map_or(offset, |j| j.stamp_ns);
+        out.push(mcap_ros2::Episode {
+            meta: EpisodeMeta {
+                id: e.id,
+                kind: match e.kind {
+                    demo::EpisodeKind::Exploration => EpisodeKind::Exploration,
+                    demo::EpisodeKind::Demonstration => EpisodeKind::Demonstration,
+                },
+                ball_in_cup: e.ball_in_cup,
+                start_ns,
+                end_ns,
+            },
+            joints,
+            ball,
+        });
+        offset = end_ns + EPISODE_GAP_NS;
+    }
+    out
+}
+
+/// Write the session to `path` as a ROS 2 MCAP recording (atomically).
+pub fn write_mcap(path: &Path, session: &Session, seed: u64) -> anyhow::Result<()> {
+    let episodes = to_mcap(session);
+    let info = RecordingInfo {
+        joint_names: &PANDA_JOINTS,
+        frame_id: BASE_LINK,
+        seed,
+        generator: "ilirl simulate (scripted demonstrator in rapier3d)",
+    };
+    mcap_ros2::write_file(path, &info, &episodes)
+}
+
+/// Write the session to `path` as a Rerun recording (atomically).
+pub fn write_rrd(
+    path: &Path,
+    session: &Session,
+    scene: &SceneParams,
+    seed: u64,
+    command: &str,
+) -> anyhow::Result<()> {
+    let rec = Recorder::create(
+        path,
+        &format!("ilirl-simulate-seed-{seed}"),
+        "ilirl simulate",
+        record_robot::blueprint(),
+    )?;
+    rec.log_properties(command, seed, "{}")?;
+    record_robot::log_scene(&rec, scene)?;
+    record_robot::log_session(
+        &rec,
+        PANDA_SPOON_URDF,
+        session,
+        EPISODE_GAP_NS as f64 * 1e-9,
+    )?;
+    rec.finish()
+}
