@@ -613,3 +613,146 @@ mod demonstrator {
         assert!(e.to_string().contains("obstacle_center_m"), "{e}");
     }
 }
+
+mod pipeline {
+    use ilirl::io::mcap_ros2::{self, EpisodeKind, EpisodeMeta, JointSample, RecordingInfo};
+    use ilirl::robot::PANDA_JOINTS;
+    use ilirl::robotics::pipeline::{self, RobotParams};
+    use ilirl::sim::demo::DemoParams;
+
+    fn small(seed: u64, dir: &std::path::Path) -> RobotParams {
+        RobotParams {
+            simulated_out: dir.join("demos.mcap"),
+            seed,
+            seeds: 3,
+            demo: DemoParams {
+                demos: 4,
+                explorations: 2,
+                exploration_waypoints: 3,
+                ..DemoParams::default()
+            },
+            components: 8,
+            restarts: 2,
+            ..RobotParams::default()
+        }
+    }
+
+    #[test]
+    fn small_robot_run_is_reproducible_and_consistent() {
+        let dir = crate::common::tempdir().unwrap();
+        let a = pipeline::run(&small(3, dir.path()), &|| {}).unwrap();
+        let b = pipeline::run(&small(3, &dir.path().join("b")), &|| {}).unwrap();
+        let d = &a.discretisation;
+        assert_eq!(d.n_states(), 8);
+        assert_eq!(a.robot.task.n_demos(), 4);
+        // Every demonstration step is an available (adjacent) move; the goal is absorbing-able.
+        let mdp = &a.robot.task.mdp;
+        for t in &a.robot.task.demos {
+            assert_eq!(t.len(), a.robot.task.horizon);
+            for &(s, a) in &t.steps {
+                assert!(mdp.is_available(s, a));
+            }
+        }
+        assert!(mdp.is_available(d.goal, d.goal));
+        let total: f64 = d.reward.iter().map(|w| w.abs()).sum();
+        assert!(total <= 1.0 + 1e-12, "||w*||_1 = {total}");
+        // Same seed, same numbers, bit for bit.
+        assert_eq!(
+            serde_json::to_string(&a.summary).unwrap(),
+            serde_json::to_string(&b.summary).unwrap()
+        );
+        assert_eq!(
+            d.log_likelihood.to_bits(),
+            b.discretisation.log_likelihood.to_bits()
+        );
+    }
+
+    fn write(path: &std::path::Path, names: &[&str], samples: Vec<JointSample>) {
+        let end = samples.last().map_or(0, |s| s.stamp_ns);
+        let episodes = vec![mcap_ros2::Episode {
+            meta: EpisodeMeta {
+                id: 0,
+                kind: EpisodeKind::Demonstration,
+                ball_in_cup: true,
+                start_ns: 0,
+                end_ns: end,
+            },
+            joints: samples,
+            ball: Vec::new(),
+        }];
+        let info = RecordingInfo {
+            joint_names: names,
+            frame_id: "panda_link0",
+            seed: 0,
+            generator: "test",
+        };
+        mcap_ros2::write_file(path, &info, &episodes).unwrap();
+    }
+
+    fn robot_cli(file: &std::path::Path) -> (i32, String) {
+        let dir = crate::common::tempdir().unwrap();
+        let out = crate::common::ilirl(&[
+            "robot",
+            "--recordings",
+            file.to_str().unwrap(),
+            "--seeds",
+            "2",
+            "--out",
+            dir.path().join("r.rrd").to_str().unwrap(),
+        ]);
+        let rrd_left = dir.path().join("r.rrd").exists();
+        assert!(!rrd_left, "a failed run left a recording");
+        (
+            out.status.code().unwrap_or(-1),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    }
+
+    #[test]
+    fn bad_recordings_are_clear_errors() {
+        let dir = crate::common::tempdir().unwrap();
+        let garbage = dir.path().join("garbage.mcap");
+        std::fs::write(&garbage, b"not an mcap file at all").unwrap();
+        let (code, err) = robot_cli(&garbage);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("garbage.mcap"), "{err}");
+
+        // Joints misnamed: the file's joint 3 is called "elbow".
+        let mut names = PANDA_JOINTS.to_vec();
+        names[2] = "elbow";
+        let samples: Vec<JointSample> = (0..50)
+            .map(|i| JointSample {
+                stamp_ns: i * 1_000_000,
+                position: vec![0.1 * i as f64; 7],
+                velocity: Vec::new(),
+                effort: Vec::new(),
+            })
+            .collect();
+        let misnamed = dir.path().join("misnamed.mcap");
+        write(&misnamed, &names, samples.clone());
+        let (code, err) = robot_cli(&misnamed);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains("misnamed.mcap") && err.contains("panda_joint3"),
+            "{err}"
+        );
+
+        // Too few distinct states for 40 components.
+        let few: Vec<JointSample> = (0..60)
+            .map(|i| JointSample {
+                stamp_ns: i * 1_000_000,
+                position: vec![0.01 * (i % 5) as f64 - 1.0; 7],
+                velocity: Vec::new(),
+                effort: Vec::new(),
+            })
+            .collect();
+        let path = dir.path().join("few.mcap");
+        write(&path, &PANDA_JOINTS, few);
+        let (code, err) = robot_cli(&path);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains("few.mcap") && err.contains("distinct"),
+            "{err}"
+        );
+    }
+}

@@ -7,6 +7,7 @@ mod experiment;
 mod mdp;
 mod paper;
 mod progress;
+mod robot;
 mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -14,8 +15,9 @@ use clap::{Parser, Subcommand};
 /// Interaction-limited inverse reinforcement learning: curriculum (CIRL) and self-paced (SPIRL)
 /// MaxEnt IRL on the paper's environments.
 ///
-/// With no subcommand, runs the main job: `ilirl paper` on built-in defaults, recorded to
-/// recordings/paper.rrd.
+/// With no subcommand, runs the main job on built-in defaults: `ilirl robot` (simulated
+/// demonstrations, GMM, CIRL/SPIRL, rollouts; recordings/panda_demos.mcap and
+/// recordings/panda.rrd), then `ilirl paper` (recordings/paper.rrd).
 #[derive(Debug, Parser)]
 #[command(name = "ilirl", version, propagate_version = true)]
 pub struct Cli {
@@ -32,6 +34,7 @@ enum Command {
     Bench(bench::BenchArgs),
     Check(check::CheckArgs),
     Simulate(simulate::SimulateArgs),
+    Robot(robot::RobotArgs),
 }
 
 impl Cli {
@@ -39,13 +42,17 @@ impl Cli {
     pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
         let ok = std::process::ExitCode::SUCCESS;
         match self.command {
-            None => paper::PaperArgs::main_job().run().map(|()| ok),
+            None => {
+                robot::RobotArgs::main_job().run()?;
+                paper::PaperArgs::main_job().run().map(|()| ok)
+            }
             Some(Command::Experiment(a)) => a.run().map(|()| ok),
             Some(Command::Paper(a)) => a.run().map(|()| ok),
             Some(Command::Mdp(a)) => a.run().map(|()| ok),
             Some(Command::Bench(a)) => a.run().map(|()| ok),
             Some(Command::Check(a)) => a.run(),
             Some(Command::Simulate(a)) => a.run().map(|()| ok),
+            Some(Command::Robot(a)) => a.run().map(|()| ok),
         }
     }
 }

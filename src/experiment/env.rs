@@ -15,6 +15,8 @@ pub enum EnvName {
     Grid2,
     Grid3,
     Hanoi,
+    /// The Panda experiment: its task comes from recordings (`robotics`), not from a name.
+    Robot,
 }
 
 impl EnvName {
@@ -43,6 +45,7 @@ impl EnvName {
             EnvName::Grid2 => "grid2",
             EnvName::Grid3 => "grid3",
             EnvName::Hanoi => "hanoi",
+            EnvName::Robot => "robot",
         }
     }
 
@@ -53,6 +56,7 @@ impl EnvName {
             EnvName::Grid2 => "Grid 2",
             EnvName::Grid3 => "Grid 3",
             EnvName::Hanoi => "Hanoi",
+            EnvName::Robot => "Robot (Panda, 40 GMM states)",
         }
     }
 
@@ -61,7 +65,7 @@ impl EnvName {
             EnvName::Grid1 => Some(grid::GridMap::OneGoal),
             EnvName::Grid2 => Some(grid::GridMap::SeveralGoals),
             EnvName::Grid3 => Some(grid::GridMap::Dangerous),
-            EnvName::Hanoi => None,
+            EnvName::Hanoi | EnvName::Robot => None,
         }
     }
 }
@@ -100,6 +104,9 @@ pub fn build_task(
     soft_vi: SoftVi,
     seed: u64,
 ) -> anyhow::Result<Task> {
+    if env == EnvName::Robot {
+        anyhow::bail!("the robot task is built from joint recordings (ilirl robot), not by name");
+    }
     let (mdp, w_star, starts, horizon) = match env.grid_map() {
         Some(map) => (
             grid::gridworld()?,

@@ -9,4 +9,5 @@ pub mod run;
 pub mod stats;
 pub mod summary;
 
-pub use run::{Experiment, ExperimentParams, ExperimentResult, run};
+pub use env::EnvName;
+pub use run::{Experiment, ExperimentParams, ExperimentResult, run, run_on_task};

@@ -55,6 +55,12 @@ impl ExperimentParams {
     /// Validate everything before any work starts.
     pub fn check(self) -> anyhow::Result<Experiment> {
         let env = EnvName::parse(&self.env)?;
+        self.check_for(env)
+    }
+
+    /// Validate for `env` (ignoring `self.env`): how the robot pipeline, whose task comes from
+    /// recordings, gets an [`Experiment`].
+    pub fn check_for(self, env: EnvName) -> anyhow::Result<Experiment> {
         if self.strategies.is_empty() {
             bail!("no strategy given; pass e.g. --strategies random,r-cirl");
         }
@@ -87,6 +93,7 @@ impl ExperimentParams {
         .context("--tol")?;
         let n_demos = match env {
             EnvName::Hanoi => crate::mdp::hanoi::N_STATES,
+            EnvName::Robot => 1000,
             _ => crate::mdp::grid::demo_starts().len(),
         };
         let per_history = (n_demos as u64 + 1) * 2 * 8 + n_demos as u64 * 24 + 256;
@@ -182,6 +189,15 @@ pub fn run(experiment: &Experiment, tick: &(dyn Fn() + Sync)) -> anyhow::Result<
         experiment.soft_vi(),
         experiment.seed,
     )?;
+    run_on_task(experiment, task, tick)
+}
+
+/// Run an experiment on a given task (the robot's, built from recordings).
+pub fn run_on_task(
+    experiment: &Experiment,
+    task: Task,
+    tick: &(dyn Fn() + Sync),
+) -> anyhow::Result<ExperimentResult> {
     let jobs: Vec<(usize, usize)> = (0..experiment.strategies.len())
         .flat_map(|k| (0..experiment.seeds).map(move |i| (k, i)))
         .collect();

@@ -347,7 +347,15 @@ impl Recorder {
 /// The layout: a tab per experiment (maps beside curves) and a tab with the result tables.
 /// `experiments` holds `(prefix, label, strategy names, curriculum names)`.
 pub fn blueprint(experiments: &[(String, String, Vec<String>, Vec<String>)]) -> Blueprint {
-    let mut tabs: Vec<rerun::blueprint::ContainerLike> = Vec::new();
+    blueprint_with(Vec::new(), experiments)
+}
+
+/// [`blueprint`] with `first` tabs before the experiments' (the robot scene).
+pub fn blueprint_with(
+    first: Vec<rerun::blueprint::ContainerLike>,
+    experiments: &[(String, String, Vec<String>, Vec<String>)],
+) -> Blueprint {
+    let mut tabs: Vec<rerun::blueprint::ContainerLike> = first;
     for (prefix, label, strategies, curricula) in experiments {
         let root = if prefix.is_empty() {
             String::new()

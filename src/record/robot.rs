@@ -225,3 +225,166 @@ pub fn log_session(
     }
     Ok(())
 }
+
+/// The discretised state space as seen from the tray (plain data; `robotics` computes it).
+#[derive(Debug, Clone)]
+pub struct StateView {
+    /// Tray centre of each component's mean configuration (forward kinematics), metres.
+    pub tray_positions: Vec<[f64; 3]>,
+    /// Covariance of the tray position (the joint covariance pushed through the kinematics'
+    /// Jacobian), m^2.
+    pub tray_covariances: Vec<[[f64; 3]; 3]>,
+    /// Adjacent pairs (i < j).
+    pub adjacent: Vec<(usize, usize)>,
+    /// The teacher's reward per state.
+    pub reward: Vec<f64>,
+    pub goal: usize,
+    /// Tray paths of the demonstrations, with their episode ids.
+    pub demo_paths: Vec<(u32, Vec<[f64; 3]>)>,
+    /// Teachers' orders of the demonstrations (indices into `demo_paths`), by strategy name.
+    pub curricula: Vec<(String, Vec<usize>)>,
+}
+
+/// The robot-scene tab: GMM ellipsoids, adjacency, reward, curricula (and the rollouts
+/// under `rollouts/`) in 3D, beside the per-state reward bars.
+pub fn states_tab() -> rerun::blueprint::ContainerLike {
+    Horizontal::new(vec![
+        Spatial3DView::new(
+            "GMM states at the tray (colour: teacher's reward), adjacency, rollouts",
+        )
+        .with_origin("/")
+        .with_contents([
+            "+ /scene/**",
+            "+ /gmm/**",
+            "+ /rollouts/**",
+            "+ /panda_spoon/visual_geometries/**",
+            "+ /transforms/**",
+            "+ /tf_static/**",
+        ])
+        .into(),
+        Vertical::new(vec![
+            Spatial3DView::new("R-CIRL order: demonstrations' tray paths (bright = given early)")
+                .with_origin("/")
+                .with_contents(["+ /scene/**", "+ /curricula/r-cirl/**"])
+                .into(),
+            Spatial3DView::new("P-CIRL order")
+                .with_origin("/")
+                .with_contents(["+ /scene/**", "+ /curricula/p-cirl/**"])
+                .into(),
+        ])
+        .into(),
+    ])
+    .with_column_shares([1.4, 1.0])
+    .with_name("robot: states and rollouts")
+    .into()
+}
+
+fn ellipsoid(cov: &[[f64; 3]; 3]) -> ([f32; 3], rerun::Quaternion) {
+    let m = nalgebra::Matrix3::from_fn(|i, j| cov[i][j]);
+    let eig = nalgebra::SymmetricEigen::new(m);
+    let mut r = eig.eigenvectors;
+    if r.determinant() < 0.0 {
+        r.column_mut(2).neg_mut();
+    }
+    let q = nalgebra::UnitQuaternion::from_matrix(&r);
+    // One standard deviation, with a 5 mm floor so flat components stay visible.
+    let half = eig.eigenvalues.map(|l| l.max(0.0).sqrt().max(0.005) as f32);
+    (
+        [half[0], half[1], half[2]],
+        rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
+    )
+}
+
+/// Log the state space and the curricula (static).
+pub fn log_states(rec: &Recorder, v: &StateView) -> anyhow::Result<()> {
+    let s = rec.stream();
+    // The softmax reward spans orders of magnitude: colour by its logarithm.
+    let logs: Vec<f64> = v.reward.iter().map(|r| r.max(1e-300).ln()).collect();
+    let (lo, hi) = logs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let colours: Vec<rerun::Color> = logs
+        .iter()
+        .map(|&l| {
+            let t = if hi > lo { (l - lo) / (hi - lo) } else { 1.0 };
+            let [a, b, c] = super::colour::sequential(0.25 + 0.75 * t);
+            rerun::Color::from_unmultiplied_rgba(a, b, c, 110)
+        })
+        .collect();
+    let centres: Vec<[f32; 3]> = v
+        .tray_positions
+        .iter()
+        .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
+        .collect();
+    let (halves, quats): (Vec<[f32; 3]>, Vec<rerun::Quaternion>) =
+        v.tray_covariances.iter().map(ellipsoid).unzip();
+    let labels: Vec<String> = v
+        .reward
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            if i == v.goal {
+                format!("s{i} (goal) r={r:.3}")
+            } else {
+                format!("s{i} r={r:.3}")
+            }
+        })
+        .collect();
+    s.log_static(
+        "gmm/components",
+        &rerun::Ellipsoids3D::from_centers_and_half_sizes(centres.clone(), halves)
+            .with_quaternions(quats)
+            .with_colors(colours)
+            .with_fill_mode(rerun::FillMode::Solid)
+            .with_labels(labels)
+            .with_show_labels(false),
+    )?;
+    let edges: Vec<Vec<[f32; 3]>> = v
+        .adjacent
+        .iter()
+        .map(|&(i, j)| vec![centres[i], centres[j]])
+        .collect();
+    s.log_static(
+        "gmm/adjacency",
+        &rerun::LineStrips3D::new(edges)
+            .with_colors([rerun::Color::from_unmultiplied_rgba(90, 90, 90, 120)])
+            .with_radii([0.001]),
+    )?;
+    s.log_static(
+        "gmm/goal",
+        &rerun::Points3D::new([centres[v.goal]])
+            .with_radii([0.015])
+            .with_colors([rerun::Color::from_rgb(255, 215, 0)])
+            .with_labels(["goal"]),
+    )?;
+    for (name, order) in &v.curricula {
+        let n = order.len().max(2) - 1;
+        let mut strips = Vec::new();
+        let mut colours = Vec::new();
+        let mut labels = Vec::new();
+        for (rank, &i) in order.iter().enumerate() {
+            let Some((id, path)) = v.demo_paths.get(i) else {
+                continue;
+            };
+            strips.push(
+                path.iter()
+                    .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
+                    .collect::<Vec<_>>(),
+            );
+            let [a, b, c] = super::colour::sequential(1.0 - rank as f64 / n as f64);
+            colours.push(rerun::Color::from_rgb(a, b, c));
+            labels.push(format!("#{} demo {id}", rank + 1));
+        }
+        s.log_static(
+            format!("curricula/{name}"),
+            &rerun::LineStrips3D::new(strips)
+                .with_colors(colours)
+                .with_labels(labels)
+                .with_show_labels(false)
+                .with_radii([0.0015]),
+        )?;
+    }
+    Ok(())
+}

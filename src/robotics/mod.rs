@@ -3,4 +3,6 @@
 //!
 //! Layer "pipelines": may use everything below (core, models, edges); must not import `cli`.
 
+pub mod mdp;
+pub mod pipeline;
 pub mod recordings;

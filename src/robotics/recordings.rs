@@ -109,3 +109,66 @@ pub fn write_rrd(
     )?;
     rec.finish()
 }
+
+/// The state space seen from the tray: forward kinematics of each component mean, and the
+/// joint covariance pushed through the position Jacobian (central differences).
+pub fn state_view(
+    run: &super::pipeline::RobotRun,
+    curricula: Vec<(String, Vec<usize>)>,
+) -> anyhow::Result<record_robot::StateView> {
+    let chain = crate::robot::panda_chain()?;
+    let d = &run.discretisation;
+    let tray = |q: &[f64]| -> anyhow::Result<nalgebra::Vector3<f64>> {
+        Ok(chain.tip_pose(q)?.translation.vector)
+    };
+    let mut tray_positions = Vec::new();
+    let mut tray_covariances = Vec::new();
+    for (mean, cov) in d.means.iter().zip(&d.covariances) {
+        let p = tray(mean)?;
+        tray_positions.push([p.x, p.y, p.z]);
+        let h = 1e-6;
+        let mut jac = nalgebra::SMatrix::<f64, 3, 7>::zeros();
+        for k in 0..7 {
+            let (mut a, mut b) = (*mean, *mean);
+            a[k] += h;
+            b[k] -= h;
+            let col = (tray(&a)? - tray(&b)?) / (2.0 * h);
+            jac.set_column(k, &col);
+        }
+        let sigma = nalgebra::SMatrix::<f64, 7, 7>::from_fn(|i, j| cov[i][j]);
+        let c = jac * sigma * jac.transpose();
+        tray_covariances.push([
+            [c[(0, 0)], c[(0, 1)], c[(0, 2)]],
+            [c[(1, 0)], c[(1, 1)], c[(1, 2)]],
+            [c[(2, 0)], c[(2, 1)], c[(2, 2)]],
+        ]);
+    }
+    let n = d.n_states();
+    let adjacent = (0..n)
+        .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
+        .filter(|&(i, j)| d.adjacent[i][j])
+        .collect();
+    let mut demo_paths = Vec::new();
+    for id in &run.robot.demo_episode_ids {
+        let Some(e) = run.episodes.iter().find(|e| e.id == *id) else {
+            continue;
+        };
+        // Every 4th sample is plenty for a path drawn at 1.5 mm.
+        let path = e
+            .states
+            .iter()
+            .step_by(4)
+            .map(|q| tray(q).map(|p| [p.x, p.y, p.z]))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        demo_paths.push((*id, path));
+    }
+    Ok(record_robot::StateView {
+        tray_positions,
+        tray_covariances,
+        adjacent,
+        reward: d.reward.clone(),
+        goal: d.goal,
+        demo_paths,
+        curricula,
+    })
+}

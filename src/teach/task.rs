@@ -49,10 +49,59 @@ impl Task {
             .iter()
             .map(|&s| sample_trajectory(&mdp, &table, s, horizon, random_action_prob, rng))
             .collect();
-        let demo_features: Vec<Vec<f64>> =
-            demos.iter().map(|d| trajectory_features(&mdp, d)).collect();
         let expert_features =
             feature_expectation(&mdp, &table, mdp.start(), Horizon::Finite(horizon));
+        Self::assemble(
+            mdp,
+            true_weights,
+            horizon,
+            demos,
+            expert,
+            Some(expert_features),
+            soft_vi,
+        )
+    }
+
+    /// A task whose demonstrations were recorded rather than sampled (the robot): the expert's
+    /// feature expectation is then the demonstrations' mean mu_Xi, which is what the paper's
+    /// robot experiment measures the learner against, and the MDP's start distribution should
+    /// be the demonstrations' start states. `expert` is still the hard-optimal policy under w*
+    /// (for reference and the omniscient teacher). Demonstrations must be non-empty.
+    pub fn from_demonstrations(
+        mdp: Mdp,
+        true_weights: Vec<f64>,
+        demos: Vec<Trajectory>,
+        soft_vi: SoftVi,
+    ) -> Result<Task, IrlError> {
+        let reward = mdp.reward(&true_weights);
+        let expert = optimal_policy(&mdp, &reward, soft_vi)?;
+        let horizon = demos.iter().map(Trajectory::len).max().unwrap_or(0);
+        Self::assemble(mdp, true_weights, horizon, demos, expert, None, soft_vi)
+    }
+
+    /// The per-demonstration quantities the teachers need; `expert_features` defaults to the
+    /// demonstrations' mean.
+    fn assemble(
+        mdp: Mdp,
+        true_weights: Vec<f64>,
+        horizon: usize,
+        demos: Vec<Trajectory>,
+        expert: DeterministicPolicy,
+        expert_features: Option<Vec<f64>>,
+        soft_vi: SoftVi,
+    ) -> Result<Task, IrlError> {
+        let reward = mdp.reward(&true_weights);
+        let demo_features: Vec<Vec<f64>> =
+            demos.iter().map(|d| trajectory_features(&mdp, d)).collect();
+        let expert_features = expert_features.unwrap_or_else(|| {
+            let mut mean = vec![0.0; mdp.n_features()];
+            for mu in &demo_features {
+                for (e, x) in mean.iter_mut().zip(mu) {
+                    *e += x / demo_features.len().max(1) as f64;
+                }
+            }
+            mean
+        });
         let mut solver = SoftSolver::new(&mdp, soft_vi);
         solver.solve(&reward)?;
         let log_pi = solver.log_policy();
