@@ -36,6 +36,7 @@
 //!   on which the robot base stands at the origin.
 
 pub mod demo;
+pub mod rollout;
 
 use std::time::Instant;
 
@@ -78,6 +79,28 @@ pub enum SimError {
     Kinematics(#[from] KinematicsError),
     #[error("planning failed: {what}")]
     Planning { what: &'static str },
+    #[error("a rollout needs at least one target component (the MDP has no states)")]
+    NoComponents,
+    #[error(
+        "{what} {index} is not a state: there are {count} components (states 0..={last}); \
+         the goal, the policy and `assign` must return indices into `components`",
+        last = count.saturating_sub(1)
+    )]
+    StateOutOfRange {
+        what: &'static str,
+        index: usize,
+        count: usize,
+    },
+    #[error("target component {index}: its {field} is not finite")]
+    ComponentNotFinite { index: usize, field: &'static str },
+    #[error(
+        "the LQR Riccati iteration did not converge in {iterations} iterations (relative \
+         change {relative_change:e}); raise lqr.min_natural_freq_rad_s"
+    )]
+    RiccatiNotConverged {
+        iterations: usize,
+        relative_change: f64,
+    },
 }
 
 /// Unchecked scene settings; [`Scene::new`] validates them.
