@@ -13,7 +13,8 @@ use crate::record::Recorder;
 use crate::record::log::blueprint_with;
 use crate::record::robot as record_robot;
 use crate::robotics::pipeline::{self, RobotParams};
-use crate::robotics::recordings;
+use crate::robotics::{recordings, rollouts};
+use crate::sim::rollout::RolloutParams;
 use crate::teach::LearnerStart;
 use crate::teach::Strategy;
 
@@ -122,10 +123,23 @@ impl RobotArgs {
             run.robot.task.n_demos()
         );
         print!("{}", super::experiment::render(&run.summary));
+        let t = Instant::now();
+        let specs = rollouts::policies(&run)?;
+        let scene = crate::sim::SceneParams::default();
+        let rolled = with_threads(self.threads, || {
+            rollouts::roll_out(&run, &specs, &scene, &RolloutParams::default())
+        })??;
+        let counts = rollouts::counts(&specs, &rolled);
+        let rollout_secs = t.elapsed().as_secs_f64();
+        let outcomes = render_rollouts(&counts);
+        print!("{outcomes}");
         eprintln!(
-            "robot pipeline in {:.1} s (training {:.1} s)",
+            "robot pipeline in {:.1} s (simulate {:.1} s, GMM {:.1} s, training {:.1} s, rollouts {:.1} s)",
             started.elapsed().as_secs_f64(),
-            run.timings.train_secs
+            run.timings.simulate_secs,
+            run.timings.gmm_secs,
+            run.timings.train_secs,
+            rollout_secs
         );
         if let Some(path) = &self.summary {
             let doc = json!({
@@ -162,13 +176,15 @@ impl RobotArgs {
                     "p_value": s.p_value,
                 })).collect::<Vec<_>>(),
                 "timings": run.timings,
+                "rollout_secs": rollout_secs,
+                "rollouts": counts,
                 "experiment": run.summary,
             });
             atomic::write_bytes(path, &serde_json::to_vec_pretty(&doc)?)?;
             eprintln!("summary written to {}", path.display());
         }
         let t = Instant::now();
-        write_recording(&self, &run)?;
+        write_recording(&self, &run, &rolled, &outcomes)?;
         eprintln!(
             "recording written to {} in {:.1} s (open it with: rerun {})",
             self.out.display(),
@@ -179,7 +195,28 @@ impl RobotArgs {
     }
 }
 
-fn write_recording(args: &RobotArgs, run: &pipeline::RobotRun) -> anyhow::Result<()> {
+/// The rollout outcomes as a Markdown table.
+fn render_rollouts(counts: &[rollouts::RolloutCounts]) -> String {
+    let mut out = String::from(
+        "\n## Rollouts in the simulator (seed 0's learned reward, optimal moves, from 4 demonstration starts)\n\n\
+         | policy | rollouts | ball in cup | ball dropped | reached goal | mean moves |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    for c in counts {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {:.1} |\n",
+            c.policy, c.rollouts, c.ball_in_cup, c.ball_dropped, c.reached_goal, c.mean_moves
+        ));
+    }
+    out
+}
+
+fn write_recording(
+    args: &RobotArgs,
+    run: &pipeline::RobotRun,
+    rolled: &[rollouts::PolicyRollout],
+    outcomes: &str,
+) -> anyhow::Result<()> {
     let experiment = &run.result.experiment;
     let label = "Robot (Panda, GMM states)".to_string();
     let layout = [recording::layout_entry(
@@ -191,7 +228,13 @@ fn write_recording(args: &RobotArgs, run: &pipeline::RobotRun) -> anyhow::Result
         &args.out,
         &format!("ilirl-robot-seed{}-{}", args.seed, args.seeds),
         "ilirl robot",
-        blueprint_with(vec![record_robot::states_tab()], &layout),
+        blueprint_with(
+            vec![
+                record_robot::rollouts_tab("r-cirl", "anti-r"),
+                record_robot::states_tab(),
+            ],
+            &layout,
+        ),
     )?;
     recorder.log_properties("robot", args.seed, &format!("{args:?}"))?;
     let curricula: Vec<(String, Vec<usize>)> = run
@@ -210,6 +253,42 @@ fn write_recording(args: &RobotArgs, run: &pipeline::RobotRun) -> anyhow::Result
         .collect();
     record_robot::log_scene(&recorder, &crate::sim::SceneParams::default())?;
     record_robot::log_states(&recorder, &recordings::state_view(run, curricula)?)?;
+    let mut segments = Vec::new();
+    for when in ["1", "final"] {
+        let left: Vec<_> = rolled
+            .iter()
+            .filter(|r| r.policy == format!("r-cirl@{when}"))
+            .collect();
+        let right: Vec<_> = rolled
+            .iter()
+            .filter(|r| r.policy == format!("anti-r@{when}"))
+            .collect();
+        for (a, b) in left.iter().zip(&right) {
+            segments.push((
+                format!(
+                    "{} from demonstration {}'s start",
+                    if when == "1" {
+                        "after one step"
+                    } else {
+                        "final policy"
+                    },
+                    a.start_episode
+                ),
+                a.rollout.samples.as_slice(),
+                b.rollout.samples.as_slice(),
+            ));
+        }
+    }
+    record_robot::log_rollout_pairs(
+        &recorder,
+        crate::robot::PANDA_SPOON_URDF,
+        &record_robot::RolloutPairs {
+            left_name: "r-cirl",
+            right_name: "anti-r",
+            segments,
+        },
+        outcomes,
+    )?;
     recording::record_experiment(&recorder, "robot", &label, &run.result, &run.summary)?;
     recorder.log_tables(&super::experiment::render(&run.summary))?;
     recorder.finish()

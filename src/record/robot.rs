@@ -16,7 +16,7 @@ use rerun::external::re_importer::external::urdf_rs;
 use super::Recorder;
 use crate::robot::PANDA_JOINTS;
 use crate::sim::SceneParams;
-use crate::sim::demo::{EpisodeKind, Session};
+use crate::sim::demo::{EpisodeKind, Sample, Session};
 
 /// Robot transforms are logged every this many recorded samples (60 Hz / 2 = 30 Hz): smooth
 /// playback at half the file size.
@@ -385,6 +385,114 @@ pub fn log_states(rec: &Recorder, v: &StateView) -> anyhow::Result<()> {
                 .with_show_labels(false)
                 .with_radii([0.0015]),
         )?;
+    }
+    Ok(())
+}
+
+/// Rollouts to show side by side: `(segment label, curriculum rollout, anticurriculum
+/// rollout)`; each segment starts when the longer of the previous pair has ended.
+pub struct RolloutPairs<'a> {
+    pub left_name: &'a str,
+    pub right_name: &'a str,
+    pub segments: Vec<(String, &'a [Sample], &'a [Sample])>,
+}
+
+/// The rollouts tab: the two robots side by side.
+pub fn rollouts_tab(left: &str, right: &str) -> rerun::blueprint::ContainerLike {
+    let view = |side: &str, title: &str| {
+        Spatial3DView::new(title.to_string())
+            .with_origin("/")
+            .with_contents([
+                "+ /scene/**".to_string(),
+                format!("+ /rollouts/{side}/**"),
+                format!("- /rollouts/{side}/panda_spoon/collision_geometries/**"),
+            ])
+    };
+    Vertical::new(vec![
+        Horizontal::new(vec![
+            view("left", &format!("{left} (curriculum)")).into(),
+            view("right", &format!("{right} (anticurriculum)")).into(),
+        ])
+        .into(),
+        rerun::blueprint::TextDocumentView::new("rollout outcomes")
+            .with_origin("/rollouts/outcomes")
+            .into(),
+    ])
+    .with_row_shares([4.0, 1.0])
+    .with_name("robot: curriculum vs anticurriculum rollouts")
+    .into()
+}
+
+/// Log two robots from the URDF (Rerun's importer, frame-prefixed so they move
+/// independently) replaying the rollout pairs on the `rollout_time` timeline, with their balls.
+pub fn log_rollout_pairs(
+    rec: &Recorder,
+    urdf_text: &str,
+    pairs: &RolloutPairs,
+    outcomes_markdown: &str,
+) -> anyhow::Result<()> {
+    let s = rec.stream();
+    s.log_static(
+        "rollouts/outcomes",
+        &rerun::TextDocument::from_markdown(outcomes_markdown),
+    )?;
+    let mut trees = Vec::new();
+    for side in ["left", "right"] {
+        let robot = urdf_rs::read_from_string(urdf_text).context("parsing the URDF for Rerun")?;
+        let prefix = format!("rollouts/{side}");
+        let tree = UrdfTree::new(robot, None, Some(rerun::EntityPath::from(prefix.as_str())))
+            .context("building Rerun's URDF tree")?
+            .with_frame_prefix(format!("{side}/"))
+            .with_static_transform_entity(format!("{prefix}/tf_static"));
+        tree.emit(&mut |chunk| s.send_chunk(chunk), &Default::default(), true)?;
+        s.log_static(
+            format!("{prefix}/world"),
+            &rerun::Transform3D::update_fields()
+                .with_translation([0.0, 0.0, 0.0])
+                .with_quaternion(rerun::Quaternion::IDENTITY)
+                .with_parent_frame("tf#/")
+                .with_child_frame(format!("{side}/{}", crate::robot::BASE_LINK)),
+        )?;
+        let joints: Vec<_> = PANDA_JOINTS
+            .iter()
+            .map(|name| {
+                tree.get_joint_by_name(name)
+                    .cloned()
+                    .with_context(|| format!("the URDF has no joint {name}"))
+            })
+            .collect::<anyhow::Result<_>>()?;
+        trees.push((side, prefix, tree, joints));
+    }
+    let mut t0 = 0.0;
+    for (label, left, right) in &pairs.segments {
+        let mut longest: f64 = 0.0;
+        for ((_, prefix, tree, joints), samples) in trees.iter().zip([left, right]) {
+            for (k, x) in samples.iter().enumerate() {
+                s.set_duration_secs("rollout_time", t0 + x.t_secs);
+                let p = x.ball.translation.vector;
+                s.log(
+                    format!("{prefix}/ball"),
+                    &rerun::Points3D::new([(p.x as f32, p.y as f32, p.z as f32)])
+                        .with_radii([0.02])
+                        .with_colors([rerun::Color::from_rgb(250, 250, 250)]),
+                )?;
+                if k % TRANSFORM_EVERY == 0 {
+                    for (joint, &q) in joints.iter().zip(&x.q_rad) {
+                        s.log(
+                            format!("{prefix}/transforms"),
+                            &tree.compute_joint_transform(joint, q, false)?,
+                        )?;
+                    }
+                }
+            }
+            longest = longest.max(samples.last().map_or(0.0, |x| x.t_secs));
+            s.set_duration_secs("rollout_time", t0);
+            s.log(
+                format!("{prefix}/segment"),
+                &rerun::TextLog::new(label.clone()),
+            )?;
+        }
+        t0 += longest + 1.0;
     }
     Ok(())
 }

@@ -6,3 +6,4 @@
 pub mod mdp;
 pub mod pipeline;
 pub mod recordings;
+pub mod rollouts;
