@@ -665,6 +665,50 @@ mod pipeline {
             d.log_likelihood.to_bits(),
             b.discretisation.log_likelihood.to_bits()
         );
+
+        // Rollouts: the policies of the video and the final ones exist; planning with w*
+        // moves along available actions; the same inputs give the same rollouts.
+        let specs = ilirl::robotics::rollouts::policies(&a).unwrap();
+        let names: Vec<&str> = specs.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "r-cirl@1",
+                "anti-r@1",
+                "r-cirl@final",
+                "anti-r@final",
+                "random@final",
+                "batch@final",
+                "teacher-w*"
+            ]
+        );
+        let moves = ilirl::robotics::rollouts::planned_moves(
+            mdp,
+            &a.robot.task.true_weights,
+            a.result.experiment.soft_vi(),
+        )
+        .unwrap();
+        for (s, &next) in moves.iter().enumerate() {
+            assert!(mdp.is_available(s, next));
+        }
+        assert_eq!(
+            moves[d.goal], d.goal,
+            "the goal is the best place to stay under w*"
+        );
+        let scene = ilirl::sim::SceneParams::default();
+        let params = ilirl::sim::rollout::RolloutParams::default();
+        let two = &specs[specs.len() - 1..];
+        let r1 = ilirl::robotics::rollouts::roll_out(&a, two, &scene, &params).unwrap();
+        let r2 = ilirl::robotics::rollouts::roll_out(&a, two, &scene, &params).unwrap();
+        assert_eq!(r1.len(), 4);
+        for (x, y) in r1.iter().zip(&r2) {
+            assert_eq!(x.rollout.states, y.rollout.states);
+            assert_eq!(x.rollout.samples, y.rollout.samples);
+            assert_eq!(x.rollout.states.len(), x.rollout.moves + 1);
+        }
+        let c = ilirl::robotics::rollouts::counts(two, &r1);
+        assert_eq!(c[0].rollouts, 4);
+        assert!(c[0].ball_in_cup + c[0].ball_dropped <= 4);
     }
 
     fn write(path: &std::path::Path, names: &[&str], samples: Vec<JointSample>) {

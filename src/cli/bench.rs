@@ -10,8 +10,9 @@ use crate::irl::{LearningRate, SoftSolver, SoftViParams};
 use crate::seed;
 use crate::teach::{FeatureEstimate, LearnerStart, Strategy, Teacher, TrainConfig, train};
 
-/// Print timings: a cold soft value iteration on grid 1, and full online runs (soft VI, the
-/// learner's feature expectation and the error metric at each of 100 steps) per strategy.
+/// Print timings: a cold soft value iteration on grid 1, full online runs (soft VI, the
+/// learner's feature expectation and the error metric at each of 100 steps) per strategy, and
+/// the robot simulation's speed against real time.
 ///
 /// Example: cargo run --release -- bench --runs 50
 #[derive(Debug, Args)]
@@ -98,6 +99,12 @@ impl BenchArgs {
                 }
             }
         }
+        // Physics: the default scene with the arm moving and the ball in the tray, one thread.
+        let simulated = 20.0;
+        let speed = crate::sim::measure_speed(simulated)?;
+        println!(
+            "physics: {simulated:.0} s of the Panda + spoon + ball scene (dt 1/240 s, 8 solver iterations) at {speed:.1}x real time on one thread"
+        );
         Ok(())
     }
 }
