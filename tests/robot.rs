@@ -591,6 +591,47 @@ mod demonstrator {
     }
 
     #[test]
+    fn simulate_names_a_malformed_urdf_file_and_element() {
+        let dir = crate::common::tempdir().unwrap();
+        let bad = dir.path().join("broken.urdf");
+        let text = ilirl::robot::PANDA_SPOON_URDF.replacen(
+            r#"<joint name="panda_joint4" type="revolute">"#,
+            r#"<joint name="panda_joint4b" type="revolute">"#,
+            1,
+        );
+        std::fs::write(&bad, text).unwrap();
+        let mcap = dir.path().join("out.mcap");
+        let out = crate::common::ilirl(&[
+            "simulate",
+            "--demos",
+            "1",
+            "--explorations",
+            "0",
+            "--urdf",
+            bad.to_str().unwrap(),
+            "--out",
+            mcap.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("broken.urdf") && err.contains("panda_joint4"),
+            "{err}"
+        );
+        assert!(!mcap.exists(), "a failed run wrote its output");
+        let out = crate::common::ilirl(&[
+            "simulate",
+            "--urdf",
+            dir.path().join("missing.urdf").to_str().unwrap(),
+            "--out",
+            mcap.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("missing.urdf"), "{err}");
+    }
+
+    #[test]
     fn impossible_session_parameters_are_errors() {
         let scene = SceneParams::default();
         let bad = DemoParams {

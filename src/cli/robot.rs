@@ -16,7 +16,6 @@ use crate::robotics::pipeline::{self, RobotParams};
 use crate::robotics::{recordings, rollouts};
 use crate::sim::rollout::RolloutParams;
 use crate::teach::LearnerStart;
-use crate::teach::Strategy;
 
 /// The robot experiment (Appendix C): simulate the demonstrations and free recordings (or read
 /// a ROS 2 MCAP recording with sensor_msgs/msg/JointState), fit a 40-component Gaussian
@@ -175,8 +174,8 @@ impl RobotArgs {
                     "baseline": s.baseline,
                     "p_value": s.p_value,
                 })).collect::<Vec<_>>(),
-                "timings": run.timings,
-                "rollout_secs": rollout_secs,
+                // No wall-clock figures here: the same seed gives the same summary, bit for
+                // bit (they are printed to stderr instead).
                 "rollouts": counts,
                 "experiment": run.summary,
             });
@@ -237,20 +236,7 @@ fn write_recording(
         ),
     )?;
     recorder.log_properties("robot", args.seed, &format!("{args:?}"))?;
-    let curricula: Vec<(String, Vec<usize>)> = run
-        .result
-        .runs
-        .iter()
-        .filter(|r| matches!(r.strategy, Strategy::Teacher(_)))
-        .filter_map(|r| {
-            r.histories.first().map(|h| {
-                (
-                    r.strategy.name(),
-                    h.taken.iter().flatten().copied().collect(),
-                )
-            })
-        })
-        .collect();
+    let curricula = recording::teacher_orders(&run.result);
     record_robot::log_scene(&recorder, &crate::sim::SceneParams::default())?;
     record_robot::log_states(&recorder, &recordings::state_view(run, curricula)?)?;
     let mut segments = Vec::new();

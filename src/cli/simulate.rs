@@ -7,7 +7,8 @@ use clap::Args;
 
 use crate::robotics::recordings;
 use crate::sim::SceneParams;
-use crate::sim::demo::{DemoParams, EpisodeKind, record_session};
+use crate::sim::demo::{DemoParams, EpisodeKind, record_session_with};
+use anyhow::Context;
 
 /// Simulate the robot experiment's recordings: exploration episodes (spoon horizontal, no
 /// task) and scripted demonstrations that carry the ball around the obstacle and tip it into
@@ -31,6 +32,10 @@ pub struct SimulateArgs {
     /// Where to write the MCAP recording (ROS 2 profile).
     #[arg(long, default_value = "recordings/panda_demos.mcap")]
     out: PathBuf,
+    /// The robot's URDF (default: the embedded urdf/panda_spoon.urdf); it must describe the
+    /// Panda chain panda_link0..panda_link8 with panda_joint1..7 and the spoon_bowl_center frame.
+    #[arg(long)]
+    urdf: Option<PathBuf>,
     /// Also write the outcome counts as JSON.
     #[arg(long)]
     summary: Option<PathBuf>,
@@ -48,8 +53,18 @@ impl SimulateArgs {
         };
         let scene = SceneParams::default();
         let start = Instant::now();
-        let session =
-            super::with_threads(self.threads, || record_session(&scene, &params, self.seed))??;
+        let urdf = match &self.urdf {
+            Some(path) => std::fs::read_to_string(path)
+                .with_context(|| format!("reading URDF file {}", path.display()))?,
+            None => crate::robot::PANDA_SPOON_URDF.to_string(),
+        };
+        let session = super::with_threads(self.threads, || {
+            record_session_with(&urdf, &scene, &params, self.seed)
+        })?
+        .with_context(|| match &self.urdf {
+            Some(path) => format!("URDF file {}", path.display()),
+            None => "the embedded URDF".to_string(),
+        })?;
         let wall = start.elapsed().as_secs_f64();
         let c = session.counts();
         let simulated: f64 = session
@@ -132,7 +147,14 @@ impl SimulateArgs {
         );
         if let Some(path) = &self.rrd {
             let t = Instant::now();
-            recordings::write_rrd(path, &session, &scene, self.seed, &self.command_line())?;
+            recordings::write_rrd(
+                path,
+                &urdf,
+                &session,
+                &scene,
+                self.seed,
+                &self.command_line(),
+            )?;
             println!(
                 "wrote {} in {:.1} s; open it with: rerun {}",
                 path.display(),

@@ -51,6 +51,23 @@ pub fn curriculum_names(strategies: &[Strategy]) -> Vec<String> {
         .collect()
 }
 
+/// Each teacher strategy's order of the demonstrations in seed 0's run.
+pub fn teacher_orders(result: &ExperimentResult) -> Vec<(String, Vec<usize>)> {
+    result
+        .runs
+        .iter()
+        .filter(|r| matches!(r.strategy, Strategy::Teacher(_)))
+        .filter_map(|r| {
+            r.histories.first().map(|h| {
+                (
+                    r.strategy.name(),
+                    h.taken.iter().flatten().copied().collect(),
+                )
+            })
+        })
+        .collect()
+}
+
 /// Log one experiment under `prefix`.
 pub fn record_experiment(
     recorder: &Recorder,
@@ -74,19 +91,7 @@ pub fn record_experiment(
             baseline_feature_mean: s.baseline_feature_error_mean,
         })
         .collect();
-    let curricula = result
-        .runs
-        .iter()
-        .filter(|r| matches!(r.strategy, Strategy::Teacher(_)))
-        .filter_map(|r| {
-            r.histories.first().map(|h| {
-                (
-                    r.strategy.name(),
-                    h.taken.iter().flatten().copied().collect(),
-                )
-            })
-        })
-        .collect();
+    let curricula = teacher_orders(result);
     recorder.log_experiment(&ExperimentRecord {
         prefix: prefix.to_string(),
         label: label.to_string(),

@@ -22,6 +22,28 @@ use crate::sim::demo::{EpisodeKind, Sample, Session};
 /// playback at half the file size.
 const TRANSFORM_EVERY: usize = 2;
 
+/// The robot's base frame `base` where the world is (the entity root's implicit frame): the
+/// base stands at the origin.
+fn anchor(base: &str) -> rerun::Transform3D {
+    rerun::Transform3D::update_fields()
+        .with_translation([0.0, 0.0, 0.0])
+        .with_quaternion(rerun::Quaternion::IDENTITY)
+        .with_parent_frame("tf#/")
+        .with_child_frame(base.to_string())
+}
+
+/// The arm's joints of Rerun's URDF tree, in chain order.
+fn panda_joints(tree: &UrdfTree) -> anyhow::Result<Vec<urdf_rs::Joint>> {
+    PANDA_JOINTS
+        .iter()
+        .map(|name| {
+            tree.get_joint_by_name(name)
+                .cloned()
+                .with_context(|| format!("the URDF has no joint {name}"))
+        })
+        .collect()
+}
+
 /// Entity path of an episode.
 pub fn episode_path(kind: EpisodeKind, id: u32) -> String {
     match kind {
@@ -132,26 +154,10 @@ pub fn log_session(
         true,
     )
     .context("logging the URDF with Rerun's importer")?;
-    // The URDF's root link frame is where the world's (the entity root's implicit frame) is:
-    // the robot base stands at the origin.
-    s.log_static(
-        "transforms/world",
-        &rerun::Transform3D::update_fields()
-            .with_translation([0.0, 0.0, 0.0])
-            .with_quaternion(rerun::Quaternion::IDENTITY)
-            .with_parent_frame("tf#/")
-            .with_child_frame(crate::robot::BASE_LINK),
-    )?;
+    s.log_static("transforms/world", &anchor(crate::robot::BASE_LINK))?;
     let robot = urdf_rs::read_from_string(urdf_text).context("parsing the URDF for Rerun")?;
     let tree = UrdfTree::new(robot, None, None).context("building Rerun's URDF tree")?;
-    let joints: Vec<_> = PANDA_JOINTS
-        .iter()
-        .map(|name| {
-            tree.get_joint_by_name(name)
-                .cloned()
-                .with_context(|| format!("the URDF has no joint {name}"))
-        })
-        .collect::<anyhow::Result<_>>()?;
+    let joints = panda_joints(&tree)?;
     for (k, name) in PANDA_JOINTS.iter().enumerate() {
         let [r, g, b] = super::colour::sequential(k as f64 / (PANDA_JOINTS.len() - 1) as f64);
         s.log_static(
@@ -447,20 +453,9 @@ pub fn log_rollout_pairs(
         tree.emit(&mut |chunk| s.send_chunk(chunk), &Default::default(), true)?;
         s.log_static(
             format!("{prefix}/world"),
-            &rerun::Transform3D::update_fields()
-                .with_translation([0.0, 0.0, 0.0])
-                .with_quaternion(rerun::Quaternion::IDENTITY)
-                .with_parent_frame("tf#/")
-                .with_child_frame(format!("{side}/{}", crate::robot::BASE_LINK)),
+            &anchor(&format!("{side}/{}", crate::robot::BASE_LINK)),
         )?;
-        let joints: Vec<_> = PANDA_JOINTS
-            .iter()
-            .map(|name| {
-                tree.get_joint_by_name(name)
-                    .cloned()
-                    .with_context(|| format!("the URDF has no joint {name}"))
-            })
-            .collect::<anyhow::Result<_>>()?;
+        let joints = panda_joints(&tree)?;
         trees.push((side, prefix, tree, joints));
     }
     let mut t0 = 0.0;

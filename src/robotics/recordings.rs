@@ -6,7 +6,6 @@ use crate::io::mcap_ros2::{
     self, EpisodeKind, EpisodeMeta, JointSample, PoseSample, RecordingInfo,
 };
 use crate::record::{Recorder, robot as record_robot};
-use crate::robot::PANDA_SPOON_URDF;
 use crate::robot::{BASE_LINK, PANDA_JOINTS};
 use crate::sim::SceneParams;
 use crate::sim::demo::{self, Session};
@@ -88,6 +87,7 @@ pub fn write_mcap(path: &Path, session: &Session, seed: u64) -> anyhow::Result<(
 /// Write the session to `path` as a Rerun recording (atomically).
 pub fn write_rrd(
     path: &Path,
+    urdf: &str,
     session: &Session,
     scene: &SceneParams,
     seed: u64,
@@ -101,12 +101,7 @@ pub fn write_rrd(
     )?;
     rec.log_properties(command, seed, "{}")?;
     record_robot::log_scene(&rec, scene)?;
-    record_robot::log_session(
-        &rec,
-        PANDA_SPOON_URDF,
-        session,
-        EPISODE_GAP_NS as f64 * 1e-9,
-    )?;
+    record_robot::log_session(&rec, urdf, session, EPISODE_GAP_NS as f64 * 1e-9)?;
     rec.finish()
 }
 

@@ -251,14 +251,27 @@ impl Default for SessionCounts {
     }
 }
 
-/// Records `params.explorations` exploration episodes and `params.demos` demonstrations.
+/// Records `params.explorations` exploration episodes and `params.demos` demonstrations with
+/// the embedded URDF.
 pub fn record_session(
+    scene_params: &SceneParams,
+    params: &DemoParams,
+    seed: u64,
+) -> Result<Session, SimError> {
+    record_session_with(crate::robot::PANDA_SPOON_URDF, scene_params, params, seed)
+}
+
+/// [`record_session`] with the robot from `urdf` (text; it must hold the Panda chain and the
+/// spoon frame, checked before any episode runs).
+pub fn record_session_with(
+    urdf: &str,
     scene_params: &SceneParams,
     params: &DemoParams,
     seed: u64,
 ) -> Result<Session, SimError> {
     scene_params.check()?;
     params.check()?;
+    Scene::from_urdf_str(urdf, scene_params)?;
     let n = params.explorations + params.demos;
     let episodes = (0..n)
         .into_par_iter()
@@ -268,7 +281,7 @@ pub fn record_session(
             } else {
                 EpisodeKind::Demonstration
             };
-            record_episode(scene_params, params, seed, i as u32, kind)
+            record_episode(urdf, scene_params, params, seed, i as u32, kind)
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Session {
@@ -659,13 +672,14 @@ fn plan_exploration(
 }
 
 fn record_episode(
+    urdf: &str,
     scene_params: &SceneParams,
     params: &DemoParams,
     seed: u64,
     id: u32,
     kind: EpisodeKind,
 ) -> Result<Episode, SimError> {
-    let mut scene = Scene::new(scene_params)?;
+    let mut scene = Scene::from_urdf_str(urdf, scene_params)?;
     let chain = scene.chain().clone();
     let planner = Planner {
         chain: &chain,
