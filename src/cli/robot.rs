@@ -276,6 +276,30 @@ fn write_recording(
         outcomes,
     )?;
     recording::record_experiment(&recorder, "robot", &label, &run.result, &run.summary)?;
+    // The paper's Figure 7 also plots the expected reward of the learner's trajectories:
+    // <w*, mu_pi_w> = <w*, mu*> - the expected-reward error, mean over seeds.
+    let task = &run.robot.task;
+    let expert_reward: f64 = task
+        .true_weights
+        .iter()
+        .zip(&task.expert_features)
+        .map(|(w, m)| w * m)
+        .sum();
+    let curves: Vec<(String, Vec<f64>)> = run
+        .summary
+        .strategies
+        .iter()
+        .map(|s| {
+            (
+                s.strategy.clone(),
+                s.reward_error_curve_mean
+                    .iter()
+                    .map(|e| expert_reward - e)
+                    .collect(),
+            )
+        })
+        .collect();
+    record_robot::log_expected_reward(&recorder, expert_reward, &curves)?;
     recorder.log_tables(&super::experiment::render(&run.summary))?;
     recorder.finish()
 }

@@ -277,6 +277,9 @@ pub fn states_tab() -> rerun::blueprint::ContainerLike {
                 .with_origin("/")
                 .with_contents(["+ /scene/**", "+ /curricula/p-cirl/**"])
                 .into(),
+            TimeSeriesView::new("expected reward <w*, mu_pi_w> (mean over seeds)")
+                .with_origin("/robot/expected_reward")
+                .into(),
         ])
         .into(),
     ])
@@ -489,5 +492,47 @@ pub fn log_rollout_pairs(
         }
         t0 += longest + 1.0;
     }
+    Ok(())
+}
+
+/// The expected true reward of each strategy's learner per step (mean over seeds) and the
+/// demonstrations' own, under `robot/expected_reward`.
+pub fn log_expected_reward(
+    rec: &Recorder,
+    demonstrations: f64,
+    curves: &[(String, Vec<f64>)],
+) -> anyhow::Result<()> {
+    let s = rec.stream();
+    for (name, values) in curves {
+        let path = format!("robot/expected_reward/{name}");
+        let [r, g, b] = super::colour::strategy(name);
+        s.log_static(
+            path.clone(),
+            &rerun::SeriesLines::new()
+                .with_colors([rerun::Color::from_rgb(r, g, b)])
+                .with_names([name.as_str()]),
+        )?;
+        let steps =
+            rerun::TimeColumn::new_sequence("step", (0..values.len() as i64).collect::<Vec<_>>());
+        s.send_columns(
+            path,
+            [steps],
+            rerun::Scalars::new(values.clone()).columns_of_unit_batches()?,
+        )?;
+    }
+    let n = curves.iter().map(|(_, v)| v.len()).max().unwrap_or(1);
+    let path = "robot/expected_reward/demonstrations";
+    s.log_static(
+        path,
+        &rerun::SeriesLines::new()
+            .with_colors([rerun::Color::from_rgb(120, 120, 120)])
+            .with_names(["demonstrations"]),
+    )?;
+    let steps = rerun::TimeColumn::new_sequence("step", (0..n as i64).collect::<Vec<_>>());
+    s.send_columns(
+        path,
+        [steps],
+        rerun::Scalars::new(vec![demonstrations; n]).columns_of_unit_batches()?,
+    )?;
     Ok(())
 }
