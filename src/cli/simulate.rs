@@ -79,14 +79,17 @@ impl SimulateArgs {
         );
         println!(
             "ball in cup: {}/{} demonstrations; dropped in transit: {}; out of joint limits: {}; \
-             transit tilt >= 10 deg: {} (largest {:.2} deg); smallest planned clearance {:.3} m",
+             transit tilt >= 10 deg: {} (largest {:.2} deg); smallest planned clearance {:.3} m; \
+             largest tracking error {:.4} rad; plans redone because the arm could not follow: {}",
             c.in_cup,
             c.demonstrations,
             c.dropped_in_transit,
             c.out_of_limits,
             c.tilted_over_10_deg,
             c.max_transit_tilt_deg,
-            c.min_clearance_m
+            c.min_clearance_m,
+            c.max_tracking_error_rad,
+            c.replans
         );
         for e in session.demonstrations() {
             if !e.ball_in_cup || e.dropped_in_transit {
@@ -127,6 +130,8 @@ impl SimulateArgs {
                 "transit_tilt_over_10_deg": c.tilted_over_10_deg,
                 "max_transit_tilt_deg": c.max_transit_tilt_deg,
                 "min_planned_clearance_m": c.min_clearance_m,
+                "max_tracking_error_rad": c.max_tracking_error_rad,
+                "replans": c.replans,
                 "samples": c.samples,
                 "simulated_secs": simulated,
                 "routes": {

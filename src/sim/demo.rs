@@ -98,6 +98,11 @@ pub struct Episode {
     /// Smallest distance between the arm's checked points and the obstacle box (the points'
     /// radii subtracted), over the planned path, metres.
     pub planned_clearance_m: f64,
+    /// Plans discarded because the simulated arm could not follow them (tracking error above
+    /// 0.05 rad: a motor at its torque limit).
+    pub replans: usize,
+    /// Largest |measured - commanded| joint angle of the kept recording, radians.
+    pub max_tracking_error_rad: f64,
 }
 
 /// Settings of the recording session.
@@ -215,6 +220,8 @@ impl Session {
             c.max_transit_tilt_deg = c.max_transit_tilt_deg.max(e.max_transit_tilt_deg);
             c.samples += e.samples.len();
             c.min_clearance_m = c.min_clearance_m.min(e.planned_clearance_m);
+            c.replans += e.replans;
+            c.max_tracking_error_rad = c.max_tracking_error_rad.max(e.max_tracking_error_rad);
         }
         c
     }
@@ -233,6 +240,9 @@ pub struct SessionCounts {
     pub max_transit_tilt_deg: f64,
     pub samples: usize,
     pub min_clearance_m: f64,
+    /// Plans discarded because the arm could not follow them.
+    pub replans: usize,
+    pub max_tracking_error_rad: f64,
 }
 
 impl Default for SessionCounts {
@@ -247,6 +257,8 @@ impl Default for SessionCounts {
             max_transit_tilt_deg: 0.0,
             samples: 0,
             min_clearance_m: f64::INFINITY,
+            replans: 0,
+            max_tracking_error_rad: 0.0,
         }
     }
 }
@@ -291,14 +303,24 @@ pub fn record_session_with(
 }
 
 /// Spheres on the arm checked against the obstacle: (link, offset in the link frame, radius).
-const CLEARANCE_POINTS: [(&str, [f64; 3], f64); 6] = [
+const CLEARANCE_POINTS: [(&str, [f64; 3], f64); 10] = [
     (robot::BOWL_FRAME, [0.0, 0.0, 0.01], 0.05),
+    // The spoon handle, halfway between flange and tray.
+    (robot::BOWL_FRAME, [-0.09, 0.0, 0.0], 0.03),
     (robot::FLANGE_LINK, [0.0, 0.0, 0.0], 0.06),
     ("panda_link7", [0.0, 0.0, 0.0], 0.07),
     ("panda_link6", [0.0, 0.0, 0.0], 0.08),
     ("panda_link5", [0.0, 0.0, -0.1], 0.07),
+    ("panda_link5", [0.0, 0.0, -0.2], 0.07),
     ("panda_link4", [0.0, 0.0, 0.0], 0.08),
+    ("panda_link3", [0.0, 0.0, 0.0], 0.08),
+    ("panda_link3", [0.0, 0.0, -0.15], 0.07),
 ];
+
+/// Largest joint change between IK solutions 1 cm apart, radians.
+const MAX_STEP_JUMP_RAD: f64 = 0.15;
+/// Largest tray tilt halfway between two such solutions, radians (1 degree).
+const MAX_MID_TILT_RAD: f64 = 0.0175;
 
 /// Safety margin kept between the checked spheres and the obstacle, metres.
 const MARGIN_M: f64 = 0.02;
@@ -310,19 +332,32 @@ struct Planner<'a> {
 }
 
 impl Planner<'_> {
+    /// Smallest distance between the arm's checked spheres and the obstacle, the cup (as its
+    /// bounding box) and the table top, metres (negative: overlapping).
     fn clearance(&self, q: &[f64]) -> f64 {
-        let c = Vector3::from(self.scene.obstacle_center_m);
-        let h = Vector3::from(self.scene.obstacle_half_extents_m);
+        let cup = Vector3::from(self.scene.cup_floor_center_m);
+        let r = self.scene.cup_inner_radius_m + 0.005;
+        let h = 0.5 * self.scene.cup_height_m;
+        let boxes = [
+            (
+                Vector3::from(self.scene.obstacle_center_m),
+                Vector3::from(self.scene.obstacle_half_extents_m),
+            ),
+            (cup + Vector3::new(0.0, 0.0, h), Vector3::new(r, r, h)),
+        ];
         let mut best = f64::INFINITY;
         for (link, offset, radius) in CLEARANCE_POINTS {
             let Ok(pose) = self.chain.link_pose(link, q) else {
                 continue;
             };
             let p = pose * nalgebra::Point3::from(Vector3::from(offset));
-            let d = (p.coords - c).abs() - h;
-            let outside = d.map(|v| v.max(0.0)).norm();
-            let inside = d.max().min(0.0);
-            best = best.min(outside + inside - radius);
+            for (c, half) in &boxes {
+                let d = (p.coords - c).abs() - half;
+                let outside = d.map(|v| v.max(0.0)).norm();
+                let inside = d.max().min(0.0);
+                best = best.min(outside + inside - radius);
+            }
+            best = best.min(p.z - radius);
         }
         best
     }
@@ -342,7 +377,25 @@ impl Planner<'_> {
             let n = ((b - a).norm() / step_m).ceil().max(1.0) as usize;
             for k in 1..=n {
                 let p = a + (b - a) * (k as f64 / n as f64);
-                q = self.chain.ik_horizontal(p, &q, &self.ik)?;
+                let next = self.chain.ik_horizontal(p, &q, &self.ik)?;
+                // Consecutive solutions must be close: a jump means the IK switched branch,
+                // and the joint-space interpolation between them would swing the tray.
+                let jump = next
+                    .iter()
+                    .zip(&q)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+                let mid: Vec<f64> = next.iter().zip(&q).map(|(x, y)| 0.5 * (x + y)).collect();
+                let mid_tilt = self
+                    .chain
+                    .tip_pose(&mid)
+                    .map_or(f64::INFINITY, |t| tilt_rad(&t));
+                if jump > MAX_STEP_JUMP_RAD || mid_tilt > MAX_MID_TILT_RAD {
+                    return Err(SimError::Planning {
+                        what: "the IK jumped between neighbouring waypoints",
+                    });
+                }
+                q = next;
                 out.push(q.clone());
             }
         }
@@ -671,6 +724,13 @@ fn plan_exploration(
     }))
 }
 
+/// Largest joint tracking error (measured vs commanded) a recording may have; beyond it the
+/// arm could not execute the plan (a motor at its torque limit) and the episode is planned
+/// again, as a person would redo a recording the robot could not follow.
+const MAX_TRACKING_ERROR_RAD: f64 = 0.05;
+/// Plans tried per episode before the last one is kept whatever its tracking.
+const MAX_PLANS: usize = 5;
+
 fn record_episode(
     urdf: &str,
     scene_params: &SceneParams,
@@ -679,18 +739,42 @@ fn record_episode(
     id: u32,
     kind: EpisodeKind,
 ) -> Result<Episode, SimError> {
-    let mut scene = Scene::from_urdf_str(urdf, scene_params)?;
-    let chain = scene.chain().clone();
+    let chain = crate::robot::panda_chain_from_str(urdf)?;
     let planner = Planner {
         chain: &chain,
         ik: Ik::default(),
         scene: scene_params,
     };
     let mut rng = seed::stream(seed, "sim-episode", id as u64);
-    let script = match kind {
-        EpisodeKind::Demonstration => plan_demonstration(&planner, params, &mut rng)?,
-        EpisodeKind::Exploration => plan_exploration(&planner, params, &mut rng)?,
-    };
+    let mut plans = 0;
+    loop {
+        plans += 1;
+        let script = match kind {
+            EpisodeKind::Demonstration => plan_demonstration(&planner, params, &mut rng)?,
+            EpisodeKind::Exploration => plan_exploration(&planner, params, &mut rng)?,
+        };
+        let (mut episode, tracking) =
+            simulate_script(urdf, scene_params, params, &chain, &script, id, kind)?;
+        if tracking <= MAX_TRACKING_ERROR_RAD || plans == MAX_PLANS {
+            episode.replans = plans - 1;
+            episode.max_tracking_error_rad = tracking;
+            return Ok(episode);
+        }
+    }
+}
+
+/// Run a planned episode in a fresh scene; also returns the largest tracking error.
+fn simulate_script(
+    urdf: &str,
+    scene_params: &SceneParams,
+    params: &DemoParams,
+    chain: &SerialChain,
+    script: &Script,
+    id: u32,
+    kind: EpisodeKind,
+) -> Result<(Episode, f64), SimError> {
+    let mut scene = Scene::from_urdf_str(urdf, scene_params)?;
+    let mut tracking: f64 = 0.0;
     let mut q0 = [0.0; DOF];
     q0.copy_from_slice(&script.segments[0].1.waypoints[0][..DOF]);
     scene.set_initial_configuration(&q0)?;
@@ -712,6 +796,9 @@ fn record_episode(
             scene.step();
             step += 1;
             let q = scene.joint_positions();
+            for (a, b) in q.iter().zip(&target) {
+                tracking = tracking.max((a - b).abs());
+            }
             within_limits &= q
                 .iter()
                 .zip(&limits)
@@ -741,7 +828,7 @@ fn record_episode(
             }
         }
     }
-    Ok(Episode {
+    let episode = Episode {
         id,
         kind,
         route: script.route,
@@ -751,5 +838,8 @@ fn record_episode(
         max_transit_tilt_deg: max_tilt,
         within_limits,
         planned_clearance_m: script.clearance_m,
-    })
+        replans: 0,
+        max_tracking_error_rad: tracking,
+    };
+    Ok((episode, tracking))
 }
