@@ -40,9 +40,20 @@ impl CheckArgs {
         }
         let rrd = RrdScalars::open(&self.file)?;
         if self.list {
+            // A reader that stops early (`| head`, `| grep -q`) closes the pipe: that ends the
+            // listing, it is not an error.
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
             for p in rrd.paths() {
-                println!("{p}");
+                match writeln!(out, "{p}") {
+                    Ok(()) => {}
+                    Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                        return Ok(ExitCode::SUCCESS);
+                    }
+                    Err(e) => return Err(e.into()),
+                }
             }
+            drop(out);
             if parsed.is_empty() {
                 return Ok(ExitCode::SUCCESS);
             }
