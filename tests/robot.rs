@@ -747,9 +747,21 @@ mod pipeline {
             assert_eq!(x.rollout.samples, y.rollout.samples);
             assert_eq!(x.rollout.states.len(), x.rollout.moves + 1);
         }
+        for x in &r1 {
+            let r = &x.rollout;
+            assert!(r.moves <= params.max_moves);
+            assert!(r.states.iter().all(|&s| s < d.n_states()));
+            // Planning with w* from a demonstration's start reaches the goal state and stays.
+            assert!(
+                r.reached_goal,
+                "w* rollout from {} did not reach the goal: {:?}",
+                x.start_episode, r.states
+            );
+            assert_eq!(r.states.last(), Some(&d.goal));
+        }
         let c = ilirl::robotics::rollouts::counts(two, &r1);
         assert_eq!(c[0].rollouts, 4);
-        assert!(c[0].ball_in_cup + c[0].ball_dropped <= 4);
+        assert_eq!(c[0].reached_goal, 4);
     }
 
     fn write(path: &std::path::Path, names: &[&str], samples: Vec<JointSample>) {

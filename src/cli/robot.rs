@@ -70,6 +70,8 @@ impl RobotArgs {
     }
 
     pub fn run(self) -> anyhow::Result<()> {
+        // Checked here too (the experiment checks it again) so that a bad value fails before
+        // the simulation runs.
         if self.seeds == 0 {
             anyhow::bail!("--seeds must be at least 1");
         }
@@ -268,11 +270,7 @@ fn write_recording(
     record_robot::log_rollout_pairs(
         &recorder,
         crate::robot::PANDA_SPOON_URDF,
-        &record_robot::RolloutPairs {
-            left_name: "r-cirl",
-            right_name: "anti-r",
-            segments,
-        },
+        &record_robot::RolloutPairs { segments },
         outcomes,
     )?;
     recording::record_experiment(&recorder, "robot", &label, &run.result, &run.summary)?;

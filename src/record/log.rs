@@ -238,7 +238,8 @@ impl Recorder {
         Ok(())
     }
 
-    fn series(&self, path: &str, values: &[f64]) -> anyhow::Result<()> {
+    /// `values` on the `step` timeline at steps 0, 1, ...
+    pub(crate) fn series(&self, path: &str, values: &[f64]) -> anyhow::Result<()> {
         let steps = TimeColumn::new_sequence("step", (0..values.len() as i64).collect::<Vec<_>>());
         self.rec.send_columns(
             path.to_string(),
@@ -248,7 +249,14 @@ impl Recorder {
         Ok(())
     }
 
-    fn style(&self, path: &str, name: &str, rgb: [u8; 3], width: f32) -> anyhow::Result<()> {
+    /// Static line style of the series at `path`.
+    pub(crate) fn style(
+        &self,
+        path: &str,
+        name: &str,
+        rgb: [u8; 3],
+        width: f32,
+    ) -> anyhow::Result<()> {
         let [r, g, b] = rgb;
         self.rec.log_static(
             path.to_string(),

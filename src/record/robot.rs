@@ -44,6 +44,32 @@ fn panda_joints(tree: &UrdfTree) -> anyhow::Result<Vec<urdf_rs::Joint>> {
         .collect()
 }
 
+/// One sample of a replayed robot: the ball under `{owner}/ball` and, every
+/// [`TRANSFORM_EVERY`] samples (`k`), the arm's joint transforms on `transforms`.
+fn log_pose(
+    s: &rerun::RecordingStream,
+    owner: &str,
+    transforms: &str,
+    tree: &UrdfTree,
+    joints: &[urdf_rs::Joint],
+    k: usize,
+    x: &Sample,
+) -> anyhow::Result<()> {
+    let p = x.ball.translation.vector;
+    s.log(
+        format!("{owner}/ball"),
+        &rerun::Points3D::new([(p.x as f32, p.y as f32, p.z as f32)])
+            .with_radii([0.02])
+            .with_colors([rerun::Color::from_rgb(250, 250, 250)]),
+    )?;
+    if k.is_multiple_of(TRANSFORM_EVERY) {
+        for (joint, &q) in joints.iter().zip(&x.q_rad) {
+            s.log(transforms, &tree.compute_joint_transform(joint, q, false)?)?;
+        }
+    }
+    Ok(())
+}
+
 /// Entity path of an episode.
 pub fn episode_path(kind: EpisodeKind, id: u32) -> String {
     match kind {
@@ -202,25 +228,30 @@ pub fn log_session(
         )?;
         for (k, x) in e.samples.iter().enumerate() {
             s.set_duration_secs("sim_time", t0 + x.t_secs);
-            let p = x.ball.translation.vector;
-            s.log(
-                format!("{path}/ball"),
-                &rerun::Points3D::new([(p.x as f32, p.y as f32, p.z as f32)])
-                    .with_radii([0.02])
-                    .with_colors([rerun::Color::from_rgb(250, 250, 250)]),
+            log_pose(s, &path, "transforms", &tree, &joints, k, x)?;
+        }
+        // Joint angles and tilt as columns: one call per series instead of one per sample.
+        let times = rerun::TimeColumn::new_duration_secs(
+            "sim_time",
+            e.samples.iter().map(|x| t0 + x.t_secs),
+        );
+        let series = |path: String, values: Vec<f64>| -> anyhow::Result<()> {
+            s.send_columns(
+                path,
+                [times.clone()],
+                rerun::Scalars::new(values).columns_of_unit_batches()?,
             )?;
-            s.log("tray/tilt_deg", &rerun::Scalars::single(x.tilt_deg))?;
-            for (name, &q) in PANDA_JOINTS.iter().zip(&x.q_rad) {
-                s.log(format!("joints/{name}"), &rerun::Scalars::single(q))?;
-            }
-            if k % TRANSFORM_EVERY == 0 {
-                for (joint, &q) in joints.iter().zip(&x.q_rad) {
-                    s.log(
-                        "transforms",
-                        &tree.compute_joint_transform(joint, q, false)?,
-                    )?;
-                }
-            }
+            Ok(())
+        };
+        series(
+            "tray/tilt_deg".into(),
+            e.samples.iter().map(|x| x.tilt_deg).collect(),
+        )?;
+        for (j, name) in PANDA_JOINTS.iter().enumerate() {
+            series(
+                format!("joints/{name}"),
+                e.samples.iter().map(|x| x.q_rad[j]).collect(),
+            )?;
         }
         // The ball disappears between episodes.
         s.set_duration_secs(
@@ -401,8 +432,6 @@ pub fn log_states(rec: &Recorder, v: &StateView) -> anyhow::Result<()> {
 /// Rollouts to show side by side: `(segment label, curriculum rollout, anticurriculum
 /// rollout)`; each segment starts when the longer of the previous pair has ended.
 pub struct RolloutPairs<'a> {
-    pub left_name: &'a str,
-    pub right_name: &'a str,
     pub segments: Vec<(String, &'a [Sample], &'a [Sample])>,
 }
 
@@ -467,21 +496,15 @@ pub fn log_rollout_pairs(
         for ((_, prefix, tree, joints), samples) in trees.iter().zip([left, right]) {
             for (k, x) in samples.iter().enumerate() {
                 s.set_duration_secs("rollout_time", t0 + x.t_secs);
-                let p = x.ball.translation.vector;
-                s.log(
-                    format!("{prefix}/ball"),
-                    &rerun::Points3D::new([(p.x as f32, p.y as f32, p.z as f32)])
-                        .with_radii([0.02])
-                        .with_colors([rerun::Color::from_rgb(250, 250, 250)]),
+                log_pose(
+                    s,
+                    prefix,
+                    &format!("{prefix}/transforms"),
+                    tree,
+                    joints,
+                    k,
+                    x,
                 )?;
-                if k % TRANSFORM_EVERY == 0 {
-                    for (joint, &q) in joints.iter().zip(&x.q_rad) {
-                        s.log(
-                            format!("{prefix}/transforms"),
-                            &tree.compute_joint_transform(joint, q, false)?,
-                        )?;
-                    }
-                }
             }
             longest = longest.max(samples.last().map_or(0.0, |x| x.t_secs));
             s.set_duration_secs("rollout_time", t0);
@@ -502,37 +525,13 @@ pub fn log_expected_reward(
     demonstrations: f64,
     curves: &[(String, Vec<f64>)],
 ) -> anyhow::Result<()> {
-    let s = rec.stream();
     for (name, values) in curves {
         let path = format!("robot/expected_reward/{name}");
-        let [r, g, b] = super::colour::strategy(name);
-        s.log_static(
-            path.clone(),
-            &rerun::SeriesLines::new()
-                .with_colors([rerun::Color::from_rgb(r, g, b)])
-                .with_names([name.as_str()]),
-        )?;
-        let steps =
-            rerun::TimeColumn::new_sequence("step", (0..values.len() as i64).collect::<Vec<_>>());
-        s.send_columns(
-            path,
-            [steps],
-            rerun::Scalars::new(values.clone()).columns_of_unit_batches()?,
-        )?;
+        rec.style(&path, name, super::colour::strategy(name), 2.0)?;
+        rec.series(&path, values)?;
     }
     let n = curves.iter().map(|(_, v)| v.len()).max().unwrap_or(1);
     let path = "robot/expected_reward/demonstrations";
-    s.log_static(
-        path,
-        &rerun::SeriesLines::new()
-            .with_colors([rerun::Color::from_rgb(120, 120, 120)])
-            .with_names(["demonstrations"]),
-    )?;
-    let steps = rerun::TimeColumn::new_sequence("step", (0..n as i64).collect::<Vec<_>>());
-    s.send_columns(
-        path,
-        [steps],
-        rerun::Scalars::new(vec![demonstrations; n]).columns_of_unit_batches()?,
-    )?;
-    Ok(())
+    rec.style(path, "demonstrations", [120, 120, 120], 2.0)?;
+    rec.series(path, &vec![demonstrations; n])
 }

@@ -485,7 +485,16 @@ impl SerialChain {
     }
 
     /// Tip pose and the geometric Jacobian (6 x dof: rows 0..3 linear velocity of the tip
-    /// origin, rows 3..6 angular velocity, both in the root frame).
+    /// origin, rows 3..6 angular velocity, both in the root frame); the angles are checked.
+    pub fn tip_jacobian(
+        &self,
+        q_rad: &[f64],
+    ) -> Result<(Isometry3<f64>, DMatrix<f64>), KinematicsError> {
+        self.check_angles(q_rad)?;
+        Ok(self.tip_pose_and_jacobian(q_rad))
+    }
+
+    /// [`Self::tip_jacobian`] for angles already checked.
     fn tip_pose_and_jacobian(&self, q_rad: &[f64]) -> (Isometry3<f64>, DMatrix<f64>) {
         let frames = self.joint_frames(q_rad);
         let tip = match self.links.last() {

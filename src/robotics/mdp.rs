@@ -26,13 +26,14 @@ pub struct RobotTask {
 /// `(s_0, s_1), (s_1, s_2), ...` then staying at the last state up to `horizon` steps: a
 /// demonstration ends where the demonstrator stopped (after tipping, at the goal), and the
 /// learner's finite-horizon feature expectation is measured over the same number of steps.
+/// An empty sequence gives an empty trajectory.
 pub fn trajectory_from_sequence(states: &[usize], horizon: usize) -> Trajectory {
-    let mut steps = Vec::with_capacity(horizon);
-    for t in 0..horizon {
-        let s = states[t.min(states.len() - 1)];
-        let next = states[(t + 1).min(states.len() - 1)];
-        steps.push((s, next));
-    }
+    let Some(last) = states.len().checked_sub(1) else {
+        return Trajectory::default();
+    };
+    let steps = (0..horizon)
+        .map(|t| (states[t.min(last)], states[(t + 1).min(last)]))
+        .collect();
     Trajectory { steps }
 }
 

@@ -103,18 +103,18 @@ pub fn episodes_of(path: &Path, rec: &JointRecording) -> anyhow::Result<Vec<disc
         .iter()
         .any(|e| e.kind == EpisodeKind::Demonstration && e.ball_in_cup);
     let mut out = Vec::with_capacity(rec.episodes.len());
-    let mut k = 0;
     for meta in &rec.episodes {
-        let mut states = Vec::new();
-        while k < rec.samples.len() && rec.samples[k].stamp_ns <= meta.end_ns {
-            let s = &rec.samples[k];
-            if s.stamp_ns >= meta.start_ns {
+        // Samples are in stamp order; episodes need not be (they come sorted by id).
+        let from = rec.samples.partition_point(|s| s.stamp_ns < meta.start_ns);
+        let to = rec.samples.partition_point(|s| s.stamp_ns <= meta.end_ns);
+        let states = rec.samples[from..to.max(from)]
+            .iter()
+            .map(|s| {
                 let mut q = [0.0; 7];
                 q.copy_from_slice(&s.position[..7]);
-                states.push(q);
-            }
-            k += 1;
-        }
+                q
+            })
+            .collect();
         let demonstration = meta.kind == EpisodeKind::Demonstration;
         out.push(discretise::Episode {
             id: meta.id,

@@ -106,7 +106,7 @@ pub fn write_rrd(
 }
 
 /// The state space seen from the tray: forward kinematics of each component mean, and the
-/// joint covariance pushed through the position Jacobian (central differences).
+/// joint covariance pushed through the tray position's Jacobian.
 pub fn state_view(
     run: &super::pipeline::RobotRun,
     curricula: Vec<(String, Vec<usize>)>,
@@ -119,17 +119,10 @@ pub fn state_view(
     let mut tray_positions = Vec::new();
     let mut tray_covariances = Vec::new();
     for (mean, cov) in d.means.iter().zip(&d.covariances) {
-        let p = tray(mean)?;
+        let (pose, jacobian) = chain.tip_jacobian(mean)?;
+        let p = pose.translation.vector;
         tray_positions.push([p.x, p.y, p.z]);
-        let h = 1e-6;
-        let mut jac = nalgebra::SMatrix::<f64, 3, 7>::zeros();
-        for k in 0..7 {
-            let (mut a, mut b) = (*mean, *mean);
-            a[k] += h;
-            b[k] -= h;
-            let col = (tray(&a)? - tray(&b)?) / (2.0 * h);
-            jac.set_column(k, &col);
-        }
+        let jac = nalgebra::SMatrix::<f64, 3, 7>::from_fn(|i, j| jacobian[(i, j)]);
         let sigma = nalgebra::SMatrix::<f64, 7, 7>::from_fn(|i, j| cov[i][j]);
         let c = jac * sigma * jac.transpose();
         tray_covariances.push([

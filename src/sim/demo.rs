@@ -191,8 +191,6 @@ impl DemoParams {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Session {
     pub episodes: Vec<Episode>,
-    /// Physics time step, seconds.
-    pub dt_secs: f64,
 }
 
 impl Session {
@@ -202,8 +200,7 @@ impl Session {
             .filter(|e| e.kind == EpisodeKind::Demonstration)
     }
 
-    /// Counts for the report: (demonstrations, ball in cup, dropped in transit, out of
-    /// limits, transit tilt >= 10 degrees).
+    /// The outcome counts over all episodes.
     pub fn counts(&self) -> SessionCounts {
         let mut c = SessionCounts::default();
         for e in &self.episodes {
@@ -296,10 +293,7 @@ pub fn record_session_with(
             record_episode(urdf, scene_params, params, seed, i as u32, kind)
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(Session {
-        episodes,
-        dt_secs: scene_params.dt_secs,
-    })
+    Ok(Session { episodes })
 }
 
 /// Spheres on the arm checked against the obstacle: (link, offset in the link frame, radius).

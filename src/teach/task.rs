@@ -53,7 +53,7 @@ impl Task {
             feature_expectation(&mdp, &table, mdp.start(), Horizon::Finite(horizon));
         Self::assemble(
             mdp,
-            true_weights,
+            (true_weights, reward),
             horizon,
             demos,
             expert,
@@ -76,21 +76,29 @@ impl Task {
         let reward = mdp.reward(&true_weights);
         let expert = optimal_policy(&mdp, &reward, soft_vi)?;
         let horizon = demos.iter().map(Trajectory::len).max().unwrap_or(0);
-        Self::assemble(mdp, true_weights, horizon, demos, expert, None, soft_vi)
+        Self::assemble(
+            mdp,
+            (true_weights, reward),
+            horizon,
+            demos,
+            expert,
+            None,
+            soft_vi,
+        )
     }
 
-    /// The per-demonstration quantities the teachers need; `expert_features` defaults to the
-    /// demonstrations' mean.
+    /// The per-demonstration quantities the teachers need; `weights` is w* with its reward
+    /// table, `expert_features` defaults to the demonstrations' mean.
     fn assemble(
         mdp: Mdp,
-        true_weights: Vec<f64>,
+        weights: (Vec<f64>, Vec<f64>),
         horizon: usize,
         demos: Vec<Trajectory>,
         expert: DeterministicPolicy,
         expert_features: Option<Vec<f64>>,
         soft_vi: SoftVi,
     ) -> Result<Task, IrlError> {
-        let reward = mdp.reward(&true_weights);
+        let (true_weights, reward) = weights;
         let demo_features: Vec<Vec<f64>> =
             demos.iter().map(|d| trajectory_features(&mdp, d)).collect();
         let expert_features = expert_features.unwrap_or_else(|| {
