@@ -84,6 +84,29 @@ fn bad_files_and_parameters_exit_2_with_a_message() {
 }
 
 #[test]
+fn a_bad_vector_width_request_exits_2_before_any_work() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ilirl"))
+        .args(["experiment", "--env", "hanoi", "--seeds", "1"])
+        .env("ILIRL_SIMD", "sse9")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.contains("ILIRL_SIMD") && err.contains("portable, avx2 or avx512"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty());
+    // The portable build runs anywhere.
+    let ok = std::process::Command::new(env!("CARGO_BIN_EXE_ilirl"))
+        .args(["experiment", "--env", "hanoi", "--seeds", "1"])
+        .env("ILIRL_SIMD", "portable")
+        .output()
+        .unwrap();
+    assert!(ok.status.success(), "{}", stderr(&ok));
+}
+
+#[test]
 fn experiment_writes_its_summary_atomically() {
     let dir = crate::common::tempdir().unwrap();
     let path = dir.path().join("out").join("s.json");

@@ -136,6 +136,53 @@ fn occupancy_mass_is_discounted_horizon() {
     }
 }
 
+/// The gridworld's visitation runs diagonal by diagonal; it matches a dense propagation, with
+/// and without random transitions.
+#[test]
+fn diagonal_visitation_matches_dense_propagation() {
+    let base = grid::gridworld().unwrap();
+    for mdp in [base.clone(), base.with_slip(0.2).unwrap()] {
+        let diagonals = mdp.policy_diagonals().expect("a grid lies on 5 diagonals");
+        assert_eq!(diagonals.offsets, vec![-20, -1, 0, 1, 20]);
+        let n = mdp.n_states();
+        let mut solver = SoftSolver::new(&mdp, params(1e-10, SoftMethod::Newton));
+        solver
+            .solve(&mdp.reward(&random_weights(3, mdp.n_features())))
+            .unwrap();
+        let pi = solver.policy();
+        let mut p = vec![0.0; mdp.policy_pattern().1.len()];
+        fill_policy_matrix(&mdp, pi, &mut p);
+        let mut one_hot = vec![0.0; n];
+        one_hot[57] = 1.0;
+        let h = 40;
+        let got = visitation_finite(&mdp, &p, &[mdp.start(), &one_hot], h);
+        let a = mdp.n_actions();
+        for (start, got) in [mdp.start(), &one_hot[..]].into_iter().zip(&got) {
+            let mut d = start.to_vec();
+            let mut want = vec![0.0; n];
+            let mut g = 1.0;
+            for _ in 0..h {
+                let mut next = vec![0.0; n];
+                for s in 0..n {
+                    want[s] += g * d[s];
+                    for b in mdp.available_actions(s) {
+                        for (t, q) in mdp.transitions(s, b) {
+                            next[t] += d[s] * pi[s * a + b] * q;
+                        }
+                    }
+                }
+                d = next;
+                g *= mdp.gamma();
+            }
+            for (x, y) in got.iter().zip(&want) {
+                assert!((x - y).abs() < 1e-12, "{x} vs {y}");
+            }
+        }
+    }
+    // Hanoi's moves are not on few diagonals: the general path.
+    assert!(hanoi::hanoi().unwrap().policy_diagonals().is_none());
+}
+
 #[test]
 fn infinite_horizon_feature_expectation_matches_a_dense_solve() {
     let mdp = random_mdp(7, 15, 3, 4, 0.8);

@@ -28,7 +28,12 @@ fn curricula_order_by_reward_and_probability() {
     }
     let p = Teacher::Probability.order(&task, &mut rng);
     for pair in p.windows(2) {
-        assert!(task.demo_log_prob[pair[0]] >= task.demo_log_prob[pair[1]]);
+        let (a, b) = (task.demo_log_prob[pair[0]], task.demo_log_prob[pair[1]]);
+        let tol = ilirl::teach::TIE_TOLERANCE * (1.0 + a.abs());
+        assert!(a >= b - tol, "{a} before {b}");
+        if a == b {
+            assert!(pair[0] < pair[1], "exact ties keep pool order");
+        }
     }
     let mut anti = Teacher::AntiReward.order(&task, &mut rng);
     anti.reverse();
@@ -42,6 +47,32 @@ fn curricula_order_by_reward_and_probability() {
     assert_ne!(shuffled, (0..81).collect::<Vec<_>>());
     shuffled.sort_unstable();
     assert_eq!(shuffled, (0..81).collect::<Vec<_>>());
+}
+
+/// Scores equal up to round-off are ties, given in pool order (reversed by the anticurriculum),
+/// whatever the round-off.
+#[test]
+fn near_equal_scores_are_ties_in_pool_order() {
+    let mut task = build_task(EnvName::Hanoi, Variant::default(), config().soft_vi, 0).unwrap();
+    let n = task.n_demos();
+    for (i, x) in task.demo_log_prob.iter_mut().enumerate() {
+        // Three groups of equal scores, each perturbed by alternating round-off.
+        let jitter = if i % 2 == 0 { 3e-14 } else { -3e-14 };
+        *x = -10.0 * (i % 3) as f64 + jitter * (i as f64);
+    }
+    let mut rng = seed::stream(0, "t", 0);
+    let order = Teacher::Probability.order(&task, &mut rng);
+    let expected: Vec<usize> = (0..3)
+        .flat_map(|g| (0..n).filter(move |i| i % 3 == g))
+        .collect();
+    assert_eq!(order, expected);
+    let mut anti = Teacher::AntiProbability.order(&task, &mut rng);
+    anti.reverse();
+    assert_eq!(anti, expected);
+    // A real difference is not a tie.
+    task.demo_log_prob[3] += 1e-6;
+    let order = Teacher::Probability.order(&task, &mut rng);
+    assert_eq!(order[0], 3);
 }
 
 #[test]

@@ -10,7 +10,7 @@ use crate::irl::{LearningRate, SoftSolver, SoftViParams};
 use crate::seed;
 use crate::teach::{FeatureEstimate, LearnerStart, Strategy, Teacher, TrainConfig, train};
 
-/// Print timings: a cold soft value iteration on grid 1, full online runs (soft VI, the
+/// Print timings: the learning core's inner loops at each vector width the machine has, a cold soft value iteration on grid 1, full online runs (soft VI, the
 /// learner's feature expectation and the error metric at each of 100 steps) per strategy, and
 /// the robot simulation's speed against real time.
 ///
@@ -99,6 +99,7 @@ impl BenchArgs {
                 }
             }
         }
+        kernels(soft_vi, runs)?;
         // Physics: the default scene with the arm moving and the ball in the tray, one thread.
         let simulated = 20.0;
         let speed = crate::sim::measure_speed(simulated)?;
@@ -107,4 +108,57 @@ impl BenchArgs {
         );
         Ok(())
     }
+}
+
+/// The inner loops one online step is made of, on grid 1 with w0 of seed 0, at every vector
+/// width this machine runs (the results are the same at each; see `irl::simd`).
+fn kernels(soft_vi: crate::irl::SoftVi, runs: usize) -> anyhow::Result<()> {
+    use crate::irl::band::{BandLu, BandOrdering};
+    use crate::irl::occupancy::visitation_finite;
+    use crate::irl::simd;
+    use crate::irl::soft_vi::fill_policy_matrix;
+
+    let task = build_task(EnvName::Grid1, Variant::default(), soft_vi, 0)?;
+    let mdp = &task.mdp;
+    let reward = mdp.reward(&initial_weights(0, 0, mdp.n_features()));
+    let mut solver = SoftSolver::new(mdp, soft_vi);
+    solver.solve(&reward)?;
+    let mut p_values = vec![0.0; mdp.policy_pattern().1.len()];
+    fill_policy_matrix(mdp, solver.policy(), &mut p_values);
+    let (row_start, cols) = mdp.policy_pattern();
+    let ordering = BandOrdering::for_pattern(mdp.n_states(), row_start, cols);
+    let mut lu = BandLu::new(&ordering);
+    let reps = runs * 40;
+    println!(
+        "grid1  inner loops, us per call ({reps} calls): Bellman evaluation (a converged solve) | banded LU factorisation (bandwidths {:?}) | LU solve | visitation, H = {}",
+        ordering.bandwidths(),
+        task.horizon
+    );
+    for width in simd::available() {
+        let (bellman, factor, solve, visits) = simd::with_width(width, || {
+            let bellman = time(reps, |_| solver.solve(&reward).map(|_| ()));
+            let factor = time(reps, |_| {
+                lu.factor_i_minus_gamma_p(mdp.gamma(), row_start, cols, &p_values)
+            });
+            let mut b = vec![0.0; mdp.n_states()];
+            let mut scratch = Vec::new();
+            let solve = time(reps, |i| {
+                b.fill(i as f64);
+                lu.solve(&mut b, &mut scratch)
+            });
+            let visits = time(reps, |_| {
+                visitation_finite(mdp, &p_values, &[mdp.start()], task.horizon)
+            });
+            (bellman, factor, solve, visits)
+        });
+        println!(
+            "  {:8}  {:8.2} | {:8.2} | {:8.2} | {:8.2}",
+            width.name(),
+            bellman * 1e6,
+            factor * 1e6,
+            solve * 1e6,
+            visits * 1e6
+        );
+    }
+    Ok(())
 }

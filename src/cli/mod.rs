@@ -41,6 +41,8 @@ impl Cli {
     /// Run the command; `Err` is a usage, input or file error (exit code 2).
     pub fn run(self) -> anyhow::Result<std::process::ExitCode> {
         let ok = std::process::ExitCode::SUCCESS;
+        // A bad ILIRL_SIMD is a usage error, reported before any work.
+        crate::irl::simd::requested().map_err(anyhow::Error::msg)?;
         match self.command {
             None => {
                 robot::RobotArgs::main_job().run()?;

@@ -5,6 +5,8 @@
 //! the off-diagonal row sum by at least 1 - gamma), so elimination without pivoting is stable
 //! and keeps the band. A 20x20 gridworld factors with bandwidth 20 in ~160k multiply-adds.
 
+use super::simd::multiversion;
+
 /// A symmetric permutation of the states that keeps the nonzeros of a pattern near the diagonal.
 #[derive(Debug, Clone)]
 pub struct BandOrdering {
@@ -94,14 +96,25 @@ fn reverse_cuthill_mckee(n: usize, row_start: &[usize], cols: &[usize]) -> Vec<u
     order
 }
 
-/// LU factors of a banded matrix, stored row by row: row `i` holds columns `i - kl ..= i + ku`.
+/// Vector lanes the band's storage is padded to (8 doubles: one AVX-512 register).
+const LANES: usize = 8;
+
+/// LU factors of a banded matrix, stored column by column (LAPACK's band layout): column `j`
+/// holds rows `j - pu ..= j + pl`, where `pu >= ku` and `pl >= kl` are the bandwidths rounded
+/// up to whole vectors (the extra rows, and rows outside `0..n`, hold zeros). Elimination and
+/// both triangular solves then run down contiguous columns in whole vectors, and each solve's
+/// serial dependency is one multiply-subtract per state (column-oriented substitution) instead
+/// of a dot product per state.
 #[derive(Debug, Clone)]
 pub struct BandLu {
     n: usize,
-    kl: usize,
     ku: usize,
+    pl: usize,
+    pu: usize,
     width: usize,
     data: Vec<f64>,
+    /// 1 / U(j, j).
+    inv_pivot: Vec<f64>,
     perm: Vec<usize>,
     inv: Vec<usize>,
 }
@@ -109,21 +122,26 @@ pub struct BandLu {
 impl BandLu {
     pub fn new(ordering: &BandOrdering) -> BandLu {
         let n = ordering.perm.len();
-        let width = ordering.kl + ordering.ku + 1;
+        let pl = ordering.kl.next_multiple_of(LANES);
+        let pu = ordering.ku.next_multiple_of(LANES);
+        let width = pu + 1 + pl;
         BandLu {
             n,
-            kl: ordering.kl,
             ku: ordering.ku,
+            pl,
+            pu,
             width,
             data: vec![0.0; n * width],
+            inv_pivot: vec![0.0; n],
             perm: ordering.perm.clone(),
             inv: ordering.inv.clone(),
         }
     }
 
-    #[inline]
+    /// Index of entry (i, j), `j - pu <= i <= j + pl`.
+    #[inline(always)]
     fn at(&self, i: usize, j: usize) -> usize {
-        i * self.width + j + self.kl - i
+        j * self.width + i + self.pu - j
     }
 
     /// Factor `I - gamma * P`, P given by its values on the pattern the ordering was made for.
@@ -145,99 +163,216 @@ impl BandLu {
                 self.data[k] -= gamma * values[e];
             }
         }
-        self.factor_in_place();
-    }
-
-    fn factor_in_place(&mut self) {
-        let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width);
-        for k in 0..n {
-            let pivot = self.data[k * w + kl];
-            let jend = (k + ku).min(n - 1);
-            let iend = (k + kl).min(n - 1);
-            for i in k + 1..=iend {
-                let ik = i * w + k + kl - i;
-                let l = self.data[ik] / pivot;
-                self.data[ik] = l;
-                if l == 0.0 {
-                    continue;
-                }
-                // Row k, columns k+1..=jend, and the same columns of row i: both contiguous.
-                let (head, tail) = self.data.split_at_mut(i * w);
-                let rk = &head[k * w + kl + 1..k * w + kl + 1 + (jend - k)];
-                let ri0 = k + 1 + kl - i;
-                let ri = &mut tail[ri0..ri0 + (jend - k)];
-                for (x, y) in ri.iter_mut().zip(rk) {
-                    *x -= l * y;
-                }
-            }
-        }
+        factor_in_place(self);
     }
 
     /// Solve `A x = b` in place (`b` in the original state order).
     pub fn solve(&self, b: &mut [f64], scratch: &mut Vec<f64>) {
-        let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width);
+        solve(self, b, scratch)
+    }
+
+    /// `b` permuted into `scratch`, with `pu` zeros before and `pl` after.
+    fn load(&self, b: &[f64], scratch: &mut Vec<f64>) {
         scratch.clear();
+        scratch.resize(self.pu, 0.0);
         scratch.extend(self.perm.iter().map(|&old| b[old]));
-        let y = scratch.as_mut_slice();
-        for i in 0..n {
-            let j0 = i.saturating_sub(kl);
-            let row = &self.data[i * w + j0 + kl - i..i * w + kl];
-            let acc = dot(row, &y[j0..i]);
-            y[i] -= acc;
-        }
-        for i in (0..n).rev() {
-            let jend = (i + ku).min(n - 1);
-            let row = &self.data[i * w + kl + 1..i * w + kl + 1 + (jend - i)];
-            let acc = dot(row, &y[i + 1..=jend]);
-            y[i] = (y[i] - acc) / self.data[i * w + kl];
-        }
-        for (new, &old) in self.perm.iter().enumerate() {
-            b[old] = y[new];
+        scratch.resize(self.pu + self.n + self.pl, 0.0);
+    }
+
+    fn store(&self, scratch: &[f64], b: &mut [f64]) {
+        for (&old, &x) in self.perm.iter().zip(&scratch[self.pu..self.pu + self.n]) {
+            b[old] = x;
         }
     }
 
     /// Solve `A^T x = b` in place (`b` in the original state order).
     pub fn solve_transpose(&self, b: &mut [f64], scratch: &mut Vec<f64>) {
-        let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width);
-        scratch.clear();
-        scratch.extend(self.perm.iter().map(|&old| b[old]));
+        let (n, pl, pu, w) = (self.n, self.pl, self.pu, self.width);
+        self.load(b, scratch);
         let z = scratch.as_mut_slice();
-        // U^T z = b: column-oriented forward substitution over the rows of U.
+        // U^T z = b: row j of U^T is column j of U above the diagonal (rows j - pu .. j).
         for j in 0..n {
-            z[j] /= self.data[j * w + kl];
-            let zj = z[j];
-            let iend = (j + ku).min(n - 1);
-            for i in j + 1..=iend {
-                z[i] -= self.data[j * w + i + kl - j] * zj;
-            }
+            let col = &self.data[j * w..j * w + pu];
+            z[pu + j] = (z[pu + j] - dot(col, &z[j..j + pu])) * self.inv_pivot[j];
         }
-        // L^T x = z, unit diagonal: backward over the rows of L.
+        // L^T x = z, unit diagonal: row j of L^T is column j of L (rows j + 1 ..= j + pl).
         for j in (0..n).rev() {
-            let xj = z[j];
-            for i in j.saturating_sub(kl)..j {
-                z[i] -= self.data[j * w + i + kl - j] * xj;
+            let col = &self.data[j * w + pu + 1..j * w + pu + 1 + pl];
+            z[pu + j] -= dot(col, &z[pu + j + 1..pu + j + 1 + pl]);
+        }
+        self.store(z, b);
+    }
+}
+
+multiversion! {
+/// Gaussian elimination without pivoting inside the band, column by column, in whole vectors.
+fn factor_in_place / factor_in_place_with(lu: &mut BandLu) {
+    match lu.pl {
+        8 => eliminate::<8>(lu),
+        16 => eliminate::<16>(lu),
+        24 => eliminate::<24>(lu),
+        32 => eliminate::<32>(lu),
+        40 => eliminate::<40>(lu),
+        48 => eliminate::<48>(lu),
+        _ => eliminate_any(lu),
+    }
+}
+}
+
+/// Elimination with the padded lower bandwidth `PL` known at compile time: column k's
+/// multipliers stay in registers and each column update is `PL / 8` full vectors.
+#[inline(always)]
+fn eliminate<const PL: usize>(lu: &mut BandLu) {
+    let (n, ku, pu, w) = (lu.n, lu.ku, lu.pu, lu.width);
+    debug_assert_eq!(lu.pl, PL);
+    for k in 0..n {
+        let inv = 1.0 / lu.data[k * w + pu];
+        lu.inv_pivot[k] = inv;
+        let jend = (k + ku).min(n - 1);
+        let (head, tail) = lu.data.split_at_mut((k + 1) * w);
+        let l: &mut [f64; PL] = (&mut head[k * w + pu + 1..k * w + pu + 1 + PL])
+            .try_into()
+            .expect("PL rows below the diagonal");
+        for x in l.iter_mut() {
+            *x *= inv;
+        }
+        let l = *l;
+        for j in k + 1..=jend {
+            let base = (j - k - 1) * w;
+            let ukj = tail[base + k + pu - j];
+            if ukj == 0.0 {
+                continue;
+            }
+            let lo = base + k + 1 + pu - j;
+            let col: &mut [f64; PL] = (&mut tail[lo..lo + PL])
+                .try_into()
+                .expect("PL rows in the column");
+            for r in 0..PL {
+                col[r] -= ukj * l[r];
             }
         }
-        for (new, &old) in self.perm.iter().enumerate() {
-            b[old] = z[new];
+    }
+}
+
+/// [`eliminate`] for any padded bandwidth.
+#[inline(always)]
+fn eliminate_any(lu: &mut BandLu) {
+    let (n, ku, pl, pu, w) = (lu.n, lu.ku, lu.pl, lu.pu, lu.width);
+    for k in 0..n {
+        let inv = 1.0 / lu.data[k * w + pu];
+        lu.inv_pivot[k] = inv;
+        let jend = (k + ku).min(n - 1);
+        let (head, tail) = lu.data.split_at_mut((k + 1) * w);
+        let l = &mut head[k * w + pu + 1..k * w + pu + 1 + pl];
+        for x in l.iter_mut() {
+            *x *= inv;
+        }
+        for j in k + 1..=jend {
+            let base = (j - k - 1) * w;
+            let ukj = tail[base + k + pu - j];
+            if ukj == 0.0 {
+                continue;
+            }
+            let lo = base + k + 1 + pu - j;
+            for (x, &y) in tail[lo..lo + pl].iter_mut().zip(l.iter()) {
+                *x -= ukj * y;
+            }
+        }
+    }
+}
+
+multiversion! {
+/// `A x = b` by forward then backward column-oriented substitution, in whole vectors.
+fn solve / solve_with(lu: &BandLu, b: &mut [f64], scratch: &mut Vec<f64>) {
+    lu.load(b, scratch);
+    match (lu.pl, lu.pu) {
+        (8, 8) => substitute::<8, 8>(lu, scratch),
+        (16, 16) => substitute::<16, 16>(lu, scratch),
+        (24, 24) => substitute::<24, 24>(lu, scratch),
+        (32, 32) => substitute::<32, 32>(lu, scratch),
+        (40, 40) => substitute::<40, 40>(lu, scratch),
+        (48, 48) => substitute::<48, 48>(lu, scratch),
+        _ => substitute_any(lu, scratch),
+    }
+    lu.store(scratch, b);
+}
+}
+
+/// The substitutions with the padded bandwidths known at compile time. Row i of the system is
+/// `y[pu + i]`.
+#[inline(always)]
+fn substitute<const PL: usize, const PU: usize>(lu: &BandLu, y: &mut [f64]) {
+    let (n, w) = (lu.n, lu.width);
+    debug_assert_eq!((lu.pl, lu.pu), (PL, PU));
+    // L y = b, unit diagonal: y[j] is final, then leaves column j of L * y[j] below it. The
+    // next y[j + 1] is also computed in a register (the same operation as its vector lane), so
+    // the serial chain does not wait for the vector store to reach memory.
+    let mut carry = y[PU];
+    for j in 0..n {
+        let yj = carry;
+        let col: &[f64; PL] = lu.data[j * w + PU + 1..j * w + PU + 1 + PL]
+            .try_into()
+            .expect("PL rows below the diagonal");
+        let below: &mut [f64; PL] = (&mut y[PU + j + 1..PU + j + 1 + PL])
+            .try_into()
+            .expect("PL rows of padding");
+        carry = below[0] - col[0] * yj;
+        for r in 0..PL {
+            below[r] -= col[r] * yj;
+        }
+    }
+    // U x = y: x[j] = y[j] / U(j, j), then column j of U above the diagonal (rows j - pu ..),
+    // the next y[j - 1] again carried in a register.
+    let mut carry = y[PU + n - 1];
+    for j in (0..n).rev() {
+        let xj = carry * lu.inv_pivot[j];
+        y[PU + j] = xj;
+        let col: &[f64; PU] = lu.data[j * w..j * w + PU]
+            .try_into()
+            .expect("PU rows above the diagonal");
+        let above: &mut [f64; PU] = (&mut y[j..j + PU]).try_into().expect("PU rows");
+        carry = above[PU - 1] - col[PU - 1] * xj;
+        for r in 0..PU {
+            above[r] -= col[r] * xj;
+        }
+    }
+}
+
+/// [`substitute`] for any padded bandwidths.
+#[inline(always)]
+fn substitute_any(lu: &BandLu, y: &mut [f64]) {
+    let (n, pl, pu, w) = (lu.n, lu.pl, lu.pu, lu.width);
+    for j in 0..n {
+        let yj = y[pu + j];
+        let col = &lu.data[j * w + pu + 1..j * w + pu + 1 + pl];
+        for (t, &c) in y[pu + j + 1..pu + j + 1 + pl].iter_mut().zip(col) {
+            *t -= c * yj;
+        }
+    }
+    for j in (0..n).rev() {
+        let xj = y[pu + j] * lu.inv_pivot[j];
+        y[pu + j] = xj;
+        let col = &lu.data[j * w..j * w + pu];
+        for (t, &c) in y[j..j + pu].iter_mut().zip(col) {
+            *t -= c * xj;
         }
     }
 }
 
 /// Dot product with four independent partial sums (a short dependency chain; the summation
 /// order is fixed, so results are reproducible).
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let split = a.len() / 4 * 4;
     let mut acc = [0.0f64; 4];
     for (x, y) in a[..split].chunks_exact(4).zip(b[..split].chunks_exact(4)) {
         for k in 0..4 {
-            acc[k] += x[k] * y[k];
+            acc[k] = acc[k] + x[k] * y[k];
         }
     }
     let mut tail = 0.0;
-    for (x, y) in a[split..].iter().zip(&b[split..]) {
-        tail += x * y;
+    for (&x, &y) in a[split..].iter().zip(&b[split..]) {
+        tail = tail + x * y;
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
@@ -246,15 +381,43 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 mod tests {
     use super::*;
 
-    /// A random sparse row-stochastic pattern, dense-checked.
+    /// Sparse row-stochastic patterns with small, grid-like (padded to 24, the compiled sizes)
+    /// and wide (the general path) bandwidths, checked against dense products.
     #[test]
     fn solves_match_dense_products() {
-        let n = 12;
+        // (states, neighbours of s, the padded bandwidths that must come out)
+        type Neighbours = fn(usize, usize) -> [usize; 4];
+        let cases: [(usize, Neighbours, (usize, usize)); 3] = [
+            (12, |s, n| [(s + 1) % n, (s * 5 + 3) % n, s, s], (8, 8)),
+            (
+                120,
+                |s, n| {
+                    [
+                        (s + 1).min(n - 1),
+                        s.saturating_sub(1),
+                        (s + 20).min(n - 1),
+                        s.saturating_sub(20),
+                    ]
+                },
+                (24, 24),
+            ),
+            (
+                120,
+                |s, n| [(s + 1) % n, (s * 20 + 3) % n, (s + 20) % n, s],
+                (80, 96),
+            ),
+        ];
+        for (n, neighbours, padded) in cases {
+            check(n, neighbours, padded);
+        }
+    }
+
+    fn check(n: usize, neighbours: fn(usize, usize) -> [usize; 4], padded: (usize, usize)) {
         let mut row_start = vec![0];
         let mut cols = Vec::new();
         let mut vals = Vec::new();
         for s in 0..n {
-            let nb = [(s + 1) % n, (s * 5 + 3) % n, s];
+            let nb = neighbours(s, n);
             let mut c: Vec<usize> = nb.to_vec();
             c.sort_unstable();
             c.dedup();
@@ -271,6 +434,7 @@ mod tests {
         }
         let ord = BandOrdering::for_pattern(n, &row_start, &cols);
         let mut lu = BandLu::new(&ord);
+        assert_eq!((lu.pl, lu.pu), padded, "bandwidths {:?}", ord.bandwidths());
         let gamma = 0.9;
         lu.factor_i_minus_gamma_p(gamma, &row_start, &cols, &vals);
         let apply = |x: &[f64], transpose: bool| {

@@ -100,11 +100,22 @@ pub fn ln_positive(x: f64) -> f64 {
     let m = m0 * (1.0 - 0.5 * big as f64);
     let e = (e0 + big) as f64;
     let s = (m - 1.0) / (m + 1.0);
+    // sum_j s2^j / (2j + 1) by Estrin's scheme (a short dependency chain, as in `exp`).
+    let c = &INV_ODD;
     let s2 = s * s;
-    let mut p = INV_ODD[10];
-    for j in (0..10).rev() {
-        p = p * s2 + INV_ODD[j];
-    }
+    let s4 = s2 * s2;
+    let s8 = s4 * s4;
+    let s16 = s8 * s8;
+    let q01 = c[0] + c[1] * s2;
+    let q23 = c[2] + c[3] * s2;
+    let q45 = c[4] + c[5] * s2;
+    let q67 = c[6] + c[7] * s2;
+    let q89 = c[8] + c[9] * s2;
+    let q03 = q01 + q23 * s4;
+    let q47 = q45 + q67 * s4;
+    let q810 = q89 + c[10] * s4;
+    let q07 = q03 + q47 * s8;
+    let p = q07 + q810 * s16;
     e * LN2_HI + (2.0 * s * p + e * LN2_LO)
 }
 

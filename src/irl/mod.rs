@@ -10,6 +10,7 @@ pub mod learner;
 pub mod metrics;
 pub mod occupancy;
 pub mod sample;
+pub mod simd;
 pub mod soft_vi;
 
 pub use learner::{LearningRate, MaxEntLearner};

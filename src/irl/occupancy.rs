@@ -10,8 +10,9 @@ use rand::Rng;
 
 use super::band::{BandLu, BandOrdering};
 use super::sample::{sample_categorical, sample_trajectory};
+use super::simd::multiversion;
 use super::soft_vi::fill_policy_matrix;
-use crate::mdp::{Mdp, Trajectory};
+use crate::mdp::{Diagonals, Mdp, Trajectory};
 
 /// Horizon of a feature expectation: t = 0..H-1, or the infinite discounted sum.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,15 +32,23 @@ impl Horizon {
 }
 
 /// Discounted state visitation over `horizon` steps for several start distributions at once,
-/// with P_pi given by its values on the MDP's policy pattern. Each step gathers
-/// d_{t+1}(s') = sum_s P(s, s') d_t(s) column by column of P (no scattered writes), one or two
-/// starts per pass.
+/// with P_pi given by its values on the MDP's policy pattern. When the pattern lies on a few
+/// diagonals (gridworlds) each step d_{t+1}(s + o) += P(s, s + o) d_t(s) runs diagonal by
+/// diagonal over contiguous slices; otherwise it gathers d_{t+1}(s') = sum_s P(s, s') d_t(s)
+/// column by column of P (no scattered writes), one or two starts per pass.
 pub fn visitation_finite(
     mdp: &Mdp,
     p_values: &[f64],
     starts: &[&[f64]],
     horizon: usize,
 ) -> Vec<Vec<f64>> {
+    if let Some(diagonals) = mdp.policy_diagonals() {
+        let pulled = Pulled::new(diagonals, mdp.n_states(), p_values);
+        return starts
+            .iter()
+            .map(|start| propagate_diagonals(&pulled, start, mdp.gamma(), horizon))
+            .collect();
+    }
     let (col_start, rows, slot) = mdp.policy_pattern_transpose();
     let pt: Vec<f64> = slot.iter().map(|&e| p_values[e]).collect();
     let gamma = mdp.gamma();
@@ -56,6 +65,91 @@ pub fn visitation_finite(
         }
     }
     out
+}
+
+/// States per block of the diagonal propagation (a block's sums stay in registers).
+const BLOCK: usize = 32;
+
+/// P_pi by diagonals, indexed by destination: `values[k * padded + t]` = P(t - o_k, t), zero
+/// where that is no entry, for `t` in `0..padded` (the states rounded up to whole blocks).
+struct Pulled<'a> {
+    offsets: &'a [isize],
+    n: usize,
+    padded: usize,
+    /// Zeros kept before and after the states so that every shifted read is in range.
+    front: usize,
+    back: usize,
+    values: Vec<f64>,
+}
+
+impl<'a> Pulled<'a> {
+    fn new(diagonals: &'a Diagonals, n: usize, p_values: &[f64]) -> Self {
+        let padded = n.next_multiple_of(BLOCK);
+        let offsets = diagonals.offsets.as_slice();
+        let mut values = vec![0.0; offsets.len() * padded];
+        for (k, (&o, &(lo, hi))) in offsets.iter().zip(&diagonals.rows).enumerate() {
+            for s in lo..hi {
+                let e = diagonals.slot[k * n + s];
+                if e != Diagonals::ABSENT {
+                    values[k * padded + (s as isize + o) as usize] = p_values[e];
+                }
+            }
+        }
+        Pulled {
+            offsets,
+            n,
+            padded,
+            front: offsets.iter().copied().max().unwrap_or(0).max(0) as usize,
+            back: (-offsets.iter().copied().min().unwrap_or(0)).max(0) as usize,
+            values,
+        }
+    }
+}
+
+multiversion! {
+/// Propagate `start` with P_pi by diagonals: d_{t+1}(t) = sum_k P(t - o_k, t) d_t(t - o_k),
+/// block by block of destinations, the diagonals in ascending order.
+fn propagate_diagonals / propagate_diagonals_with(
+    p: &Pulled<'_>,
+    start: &[f64],
+    gamma: f64,
+    horizon: usize,
+) -> Vec<f64> {
+    let (n, front) = (p.n, p.front);
+    let len = front + p.padded + p.back;
+    let mut d = vec![0.0; len];
+    d[front..front + n].copy_from_slice(start);
+    let mut next = vec![0.0; len];
+    let mut acc = vec![0.0; n];
+    let mut g = 1.0;
+    for t in 0..horizon {
+        for (a, &x) in acc.iter_mut().zip(&d[front..front + n]) {
+            *a += g * x;
+        }
+        if t + 1 == horizon {
+            break;
+        }
+        for b in (0..p.padded).step_by(BLOCK) {
+            let mut sum = [0.0f64; BLOCK];
+            for (k, &o) in p.offsets.iter().enumerate() {
+                let pv: &[f64; BLOCK] = p.values[k * p.padded + b..k * p.padded + b + BLOCK]
+                    .try_into()
+                    .expect("whole blocks");
+                let from = (front + b) as isize - o;
+                let x: &[f64; BLOCK] = d[from as usize..from as usize + BLOCK]
+                    .try_into()
+                    .expect("padded on both sides");
+                for r in 0..BLOCK {
+                    sum[r] += pv[r] * x[r];
+                }
+            }
+            next[front + b..front + b + BLOCK].copy_from_slice(&sum);
+        }
+        std::mem::swap(&mut d, &mut next);
+        g *= gamma;
+    }
+    acc
+}
 }
 
 /// Propagate `a` (and `b` when `TWO`).

@@ -19,7 +19,8 @@
 
 use super::IrlError;
 use super::band::{BandLu, BandOrdering};
-use super::fastmath::{exp_nonpositive_slice, ln_positive};
+use super::fastmath::{exp_nonpositive, ln_positive};
+use super::simd::multiversion;
 use crate::mdp::Mdp;
 
 /// A chord step that shrinks the residual by less than this factor triggers a fresh
@@ -103,31 +104,47 @@ pub struct SolveStats {
 
 /// A warm-startable soft value iteration solver for one MDP. Each [`SoftSolver::solve`] starts
 /// from the previous solution.
+///
+/// The Bellman evaluation works on action-major tables (`[A * S]`, `_t` fields) so that the max,
+/// the `exp`s, the sums over actions and the `ln`s all run over contiguous per-action slices
+/// (vectorised); the state-major `[S * A]` tables the accessors return are written from them
+/// when the solve ends (and before a factorisation, which reads the policy).
 #[derive(Debug, Clone)]
 pub struct SoftSolver<'m> {
     mdp: &'m Mdp,
     params: SoftVi,
     v: Vec<f64>,
-    q: Vec<f64>,
     next_v: Vec<f64>,
+    /// Q and pi, `[S * A]`, as of the last [`SoftSolver::write_state_major`].
+    q: Vec<f64>,
     policy: Vec<f64>,
+    /// Q, pi, r and the availability mask (1 or 0), `[A * S]`.
+    q_t: Vec<f64>,
+    policy_t: Vec<f64>,
+    reward_t: Vec<f64>,
+    mask_t: Vec<f64>,
+    /// For MDPs whose every available pair moves to one state with certainty: that state per
+    /// pair (0 where unavailable), `[A * S]`, for a faster Bellman evaluation.
+    single_next_t: Option<Vec<usize>>,
+    /// Otherwise the transitions padded to the longest row (see [`Ell`]).
+    ell: Option<Ell>,
+    /// When P_pi's pattern lies on few diagonals, the transitions by diagonal (used first).
+    by_diagonal: Option<DiagonalTransitions>,
+    /// V with zeros around it, for the shifted reads of `by_diagonal`.
+    v_padded: Vec<f64>,
+    /// E[V(s')] per state of one action.
+    expected: Vec<f64>,
+    /// max_a Q(s, a) and sum_a exp(Q(s, a) - max), per state.
+    best: Vec<f64>,
+    sums: Vec<f64>,
     p_values: Vec<f64>,
     lu: Option<BandLu>,
     ordering: Option<BandOrdering>,
     has_factor: bool,
     residual: Vec<f64>,
     scratch: Vec<f64>,
-    /// Q - max_a Q, the arguments of the exps.
-    shifted: Vec<f64>,
     /// Work of every solve since construction.
     totals: SolveStats,
-    /// 1 on available pairs, 0 elsewhere.
-    mask: Vec<f64>,
-    /// sum_a exp(Q - max Q) per state.
-    sums: Vec<f64>,
-    /// For MDPs whose every available pair moves to one state with certainty: that state per
-    /// pair (0 where unavailable), for a faster Bellman evaluation.
-    single_next: Option<Vec<usize>>,
     stats: SolveStats,
 }
 
@@ -135,32 +152,38 @@ impl<'m> SoftSolver<'m> {
     pub fn new(mdp: &'m Mdp, params: SoftVi) -> Self {
         let (n, a) = (mdp.n_states(), mdp.n_actions());
         let nnz = mdp.policy_pattern().1.len();
+        let mut mask_t = vec![0.0; n * a];
+        for s in 0..n {
+            for b in mdp.available_actions(s) {
+                mask_t[b * n + s] = 1.0;
+            }
+        }
         SoftSolver {
             mdp,
             params,
             v: vec![0.0; n],
-            q: vec![0.0; n * a],
             next_v: vec![0.0; n],
+            q: vec![0.0; n * a],
             policy: vec![0.0; n * a],
+            q_t: vec![0.0; n * a],
+            policy_t: vec![0.0; n * a],
+            reward_t: vec![0.0; n * a],
+            mask_t,
+            single_next_t: deterministic_next(mdp),
+            ell: (deterministic_next(mdp).is_none() && mdp.policy_diagonals().is_none())
+                .then(|| Ell::new(mdp)),
+            by_diagonal: DiagonalTransitions::new(mdp),
+            v_padded: Vec::new(),
+            expected: vec![0.0; n],
+            best: vec![0.0; n],
+            sums: vec![0.0; n],
             p_values: vec![0.0; nnz],
             lu: None,
             ordering: None,
             has_factor: false,
             residual: vec![0.0; n],
             scratch: Vec::with_capacity(n),
-            shifted: vec![0.0; n * a],
             totals: SolveStats::default(),
-            sums: vec![0.0; n],
-            single_next: deterministic_next(mdp),
-            mask: (0..n * a)
-                .map(|i| {
-                    if mdp.is_available(i / a, i % a) {
-                        1.0
-                    } else {
-                        0.0
-                    }
-                })
-                .collect(),
             stats: SolveStats::default(),
         }
     }
@@ -175,20 +198,43 @@ impl<'m> SoftSolver<'m> {
     pub fn solve(&mut self, reward: &[f64]) -> Result<(), IrlError> {
         assert_eq!(reward.len(), self.q.len(), "reward table must be [S * A]");
         self.stats = SolveStats::default();
+        let (n, n_a) = (self.mdp.n_states(), self.mdp.n_actions());
+        for (s, row) in reward.chunks_exact(n_a).enumerate() {
+            for (a, &r) in row.iter().enumerate() {
+                self.reward_t[a * n + s] = r;
+            }
+        }
         let out = match self.params.method {
-            SoftMethod::Sweeps => self.solve_sweeps(reward),
-            SoftMethod::Newton => self.solve_newton(reward),
+            SoftMethod::Sweeps => self.solve_sweeps(),
+            SoftMethod::Newton => self.solve_newton(),
         };
+        self.write_state_major();
         self.totals.bellman_evaluations += self.stats.bellman_evaluations;
         self.totals.factorisations += self.stats.factorisations;
         out
     }
 
-    fn solve_sweeps(&mut self, reward: &[f64]) -> Result<(), IrlError> {
+    /// Copy Q and pi of the last Bellman evaluation into the `[S * A]` tables.
+    fn write_state_major(&mut self) {
+        let (n, n_a) = (self.mdp.n_states(), self.mdp.n_actions());
+        for (s, (q, p)) in self
+            .q
+            .chunks_exact_mut(n_a)
+            .zip(self.policy.chunks_exact_mut(n_a))
+            .enumerate()
+        {
+            for a in 0..n_a {
+                q[a] = self.q_t[a * n + s];
+                p[a] = self.policy_t[a * n + s];
+            }
+        }
+    }
+
+    fn solve_sweeps(&mut self) -> Result<(), IrlError> {
         let stop = self.params.tol * (1.0 - self.mdp.gamma());
         let mut last = f64::INFINITY;
         for _ in 0..self.params.max_iter {
-            let res = self.bellman(reward);
+            let res = self.bellman();
             std::mem::swap(&mut self.v, &mut self.next_v);
             last = res;
             if res <= stop {
@@ -202,13 +248,13 @@ impl<'m> SoftSolver<'m> {
         })
     }
 
-    fn solve_newton(&mut self, reward: &[f64]) -> Result<(), IrlError> {
+    fn solve_newton(&mut self) -> Result<(), IrlError> {
         let gamma = self.mdp.gamma();
         let stop = self.params.tol * (1.0 - gamma);
         let mut previous = f64::INFINITY;
         let mut last = f64::INFINITY;
         for _ in 0..self.params.max_iter {
-            let res = self.bellman(reward);
+            let res = self.bellman();
             last = res;
             if !res.is_finite() {
                 return Err(IrlError::NotFinite { what: "soft value" });
@@ -243,74 +289,15 @@ impl<'m> SoftSolver<'m> {
     }
 
     /// Q = r + gamma T V, next_v = B(V), policy = softmax Q; returns ||B(V) - V||_inf.
-    /// Three passes so that the `exp`s run over one contiguous slice (vectorised).
-    fn bellman(&mut self, reward: &[f64]) -> f64 {
-        self.stats.bellman_evaluations += 1;
-        let mdp = self.mdp;
-        let gamma = mdp.gamma();
-        let n_a = mdp.n_actions();
-        let (next, prob, _) = mdp.transition_arrays();
-        if let Some(single) = &self.single_next {
-            // Deterministic moves: Q = r + gamma V(next), -inf where unavailable.
-            for (((q, &r), &n), &m) in self.q.iter_mut().zip(reward).zip(single).zip(&self.mask) {
-                *q = if m > 0.0 {
-                    r + gamma * self.v[n]
-                } else {
-                    f64::NEG_INFINITY
-                };
-            }
-        } else {
-            for s in 0..mdp.n_states() {
-                for a in 0..n_a {
-                    let i = s * n_a + a;
-                    let r = mdp.row_range(s, a);
-                    if r.is_empty() {
-                        self.q[i] = f64::NEG_INFINITY;
-                        continue;
-                    }
-                    let mut ev = 0.0;
-                    for e in r {
-                        ev += prob[e] * self.v[next[e]];
-                    }
-                    self.q[i] = reward[i] + gamma * ev;
-                }
-            }
-        }
-        for ((row, shifted), nv) in self
-            .q
-            .chunks_exact(n_a)
-            .zip(self.shifted.chunks_exact_mut(n_a))
-            .zip(self.next_v.iter_mut())
-        {
-            let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            *nv = best;
-            for (z, &q) in shifted.iter_mut().zip(row) {
-                *z = q - best;
-            }
-        }
-        exp_nonpositive_slice(&self.shifted, &mut self.policy);
-        for s in 0..mdp.n_states() {
-            let row = &mut self.policy[s * n_a..(s + 1) * n_a];
-            let mask = &self.mask[s * n_a..(s + 1) * n_a];
-            let sum: f64 = row.iter().zip(mask).map(|(p, m)| p * m).sum();
-            let inv = 1.0 / sum;
-            for (p, m) in row.iter_mut().zip(mask) {
-                *p *= m * inv;
-            }
-            self.sums[s] = sum;
-        }
-        let mut res: f64 = 0.0;
-        for ((nv, &sum), &v) in self.next_v.iter_mut().zip(&self.sums).zip(&self.v) {
-            *nv += ln_positive(sum);
-            res = res.max((*nv - v).abs());
-        }
-        res
+    fn bellman(&mut self) -> f64 {
+        bellman(self)
     }
 
     fn factor_current_policy(&mut self) {
         self.stats.factorisations += 1;
         let mdp = self.mdp;
         let (row_start, cols) = mdp.policy_pattern();
+        self.write_state_major();
         fill_policy_matrix(mdp, &self.policy, &mut self.p_values);
         if self.ordering.is_none() {
             self.ordering = Some(BandOrdering::for_pattern(mdp.n_states(), row_start, cols));
@@ -357,15 +344,251 @@ impl<'m> SoftSolver<'m> {
     }
 }
 
+multiversion! {
+/// Q = r + gamma T V, next_v = B(V), policy = softmax Q, on the action-major tables; returns
+/// ||B(V) - V||_inf.
+fn bellman / bellman_with(solver: &mut SoftSolver<'_>) -> f64 {
+    solver.stats.bellman_evaluations += 1;
+    let mdp = solver.mdp;
+    let gamma = mdp.gamma();
+    let (n, n_a) = (mdp.n_states(), mdp.n_actions());
+    let v: &[f64] = &solver.v[..n];
+    let last = n - 1;
+    if let Some(t) = &solver.by_diagonal {
+        // E V(s') = sum_k T(s + o_k | s, a) V(s + o_k): shifted contiguous reads, no gathers.
+        let vp = &mut solver.v_padded;
+        vp.clear();
+        vp.resize(t.front, 0.0);
+        vp.extend_from_slice(v);
+        vp.resize(t.front + n + t.back, 0.0);
+        let ev = &mut solver.expected;
+        for a in 0..n_a {
+            ev.fill(0.0);
+            for &k in &t.used[a] {
+                let o = t.offsets[k];
+                let at = (a * t.offsets.len() + k) * n;
+                let from = (t.front as isize + o) as usize;
+                for ((e, &p), &x) in ev
+                    .iter_mut()
+                    .zip(&t.prob[at..at + n])
+                    .zip(&vp[from..from + n])
+                {
+                    *e += p * x;
+                }
+            }
+            let at = a * n;
+            for (((q, &r), &m), &e) in solver.q_t[at..at + n]
+                .iter_mut()
+                .zip(&solver.reward_t[at..at + n])
+                .zip(&solver.mask_t[at..at + n])
+                .zip(ev.iter())
+            {
+                let x = r + gamma * e;
+                *q = if m > 0.0 { x } else { f64::NEG_INFINITY };
+            }
+        }
+    } else if let Some(single) = &solver.single_next_t {
+        // Deterministic moves: Q = r + gamma V(next), -inf where unavailable.
+        for (((q, &r), &next), &m) in solver
+            .q_t
+            .iter_mut()
+            .zip(&solver.reward_t)
+            .zip(single)
+            .zip(&solver.mask_t)
+        {
+            let x = r + gamma * v[next.min(last)];
+            *q = if m > 0.0 { x } else { f64::NEG_INFINITY };
+        }
+    } else {
+        // E V(s') entry by entry of each row, in row order, padded entries adding exact zeros.
+        let ell = solver.ell.as_ref().expect("stochastic MDPs have the padded table");
+        let k_max = ell.width;
+        for a in 0..n_a {
+            let ev = &mut solver.expected;
+            ev.fill(0.0);
+            for k in 0..k_max {
+                let at = (a * k_max + k) * n;
+                for ((e, &p), &next) in ev
+                    .iter_mut()
+                    .zip(&ell.prob[at..at + n])
+                    .zip(&ell.next[at..at + n])
+                {
+                    // (`min` proves the index in range: no bounds check, so the gather vectorises)
+                    *e += p * v[next.min(last)];
+                }
+            }
+            let at = a * n;
+            for (((q, &r), &m), &e) in solver.q_t[at..at + n]
+                .iter_mut()
+                .zip(&solver.reward_t[at..at + n])
+                .zip(&solver.mask_t[at..at + n])
+                .zip(ev.iter())
+            {
+                let x = r + gamma * e;
+                *q = if m > 0.0 { x } else { f64::NEG_INFINITY };
+            }
+        }
+    }
+    let best = &mut solver.best;
+    best.copy_from_slice(&solver.q_t[..n]);
+    for q in solver.q_t.chunks_exact(n).skip(1) {
+        for (b, &x) in best.iter_mut().zip(q) {
+            *b = b.max(x);
+        }
+    }
+    // e = exp(Q - max) on available pairs (the clamped exp of -inf is masked to an exact 0).
+    solver.sums.fill(0.0);
+    for (e, (q, m)) in solver.policy_t.chunks_exact_mut(n).zip(
+        solver
+            .q_t
+            .chunks_exact(n)
+            .zip(solver.mask_t.chunks_exact(n)),
+    ) {
+        for ((((e, &q), &m), &b), sum) in e
+            .iter_mut()
+            .zip(q)
+            .zip(m)
+            .zip(best.iter())
+            .zip(solver.sums.iter_mut())
+        {
+            let x = exp_nonpositive(q - b) * m;
+            *e = x;
+            *sum += x;
+        }
+    }
+    // pi = e / sum, B(V) = max + ln sum. The residual's max is taken in 4 lanes (exact).
+    for (nv, (&b, &sum)) in solver.next_v.iter_mut().zip(best.iter().zip(&solver.sums)) {
+        *nv = b + ln_positive(sum);
+    }
+    for sum in solver.sums.iter_mut() {
+        *sum = 1.0 / *sum;
+    }
+    for e in solver.policy_t.chunks_exact_mut(n) {
+        for (p, &inv) in e.iter_mut().zip(&solver.sums) {
+            *p *= inv;
+        }
+    }
+    max_abs_difference(&solver.next_v, v)
+}
+}
+
+/// max_i |a_i - b_i|, in 4 independent lanes (the max of a set does not depend on the order).
+#[inline(always)]
+fn max_abs_difference(a: &[f64], b: &[f64]) -> f64 {
+    let mut lanes = [0.0f64; 4];
+    let split = a.len() / 4 * 4;
+    for (x, y) in a[..split].chunks_exact(4).zip(b[..split].chunks_exact(4)) {
+        for k in 0..4 {
+            lanes[k] = lanes[k].max((x[k] - y[k]).abs());
+        }
+    }
+    for (x, y) in a[split..].iter().zip(&b[split..]) {
+        lanes[0] = lanes[0].max((x - y).abs());
+    }
+    lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]))
+}
+
+/// The transitions by diagonal of P_pi's pattern, action-major: T(s + o_k | s, a) at
+/// `(a * K + k) * S + s` (entries to the same next state summed, in row order). Each action
+/// reads V along only the diagonals it uses: contiguous shifted slices instead of gathers.
+#[derive(Debug, Clone)]
+struct DiagonalTransitions {
+    offsets: Vec<isize>,
+    prob: Vec<f64>,
+    /// The diagonals each action's moves use (a gridworld's deterministic move: its own and
+    /// the diagonal of staying put at a wall).
+    used: Vec<Vec<usize>>,
+    front: usize,
+    back: usize,
+}
+
+impl DiagonalTransitions {
+    fn new(mdp: &Mdp) -> Option<DiagonalTransitions> {
+        let diagonals = mdp.policy_diagonals()?;
+        let (n, n_a) = (mdp.n_states(), mdp.n_actions());
+        let k_max = diagonals.offsets.len();
+        let (next, prob, _) = mdp.transition_arrays();
+        let mut out = vec![0.0; n_a * k_max * n];
+        for s in 0..n {
+            for a in 0..n_a {
+                for e in mdp.row_range(s, a) {
+                    let o = next[e] as isize - s as isize;
+                    let k = diagonals
+                        .offsets
+                        .binary_search(&o)
+                        .expect("every transition is on a diagonal of the pattern");
+                    out[(a * k_max + k) * n + s] += prob[e];
+                }
+            }
+        }
+        let offsets = diagonals.offsets.clone();
+        let used = (0..n_a)
+            .map(|a| {
+                (0..k_max)
+                    .filter(|&k| {
+                        out[(a * k_max + k) * n..(a * k_max + k + 1) * n]
+                            .iter()
+                            .any(|&p| p != 0.0)
+                    })
+                    .collect()
+            })
+            .collect();
+        Some(DiagonalTransitions {
+            used,
+            front: (-offsets.iter().copied().min().unwrap_or(0)).max(0) as usize,
+            back: offsets.iter().copied().max().unwrap_or(0).max(0) as usize,
+            offsets,
+            prob: out,
+        })
+    }
+}
+
+/// The transitions as a table padded to the longest row, action-major: entry `k` of pair
+/// `(s, a)` at `(a * width + k) * S + s`; padding has probability 0 (and next state `s`).
+#[derive(Debug, Clone)]
+struct Ell {
+    width: usize,
+    next: Vec<usize>,
+    prob: Vec<f64>,
+}
+
+impl Ell {
+    fn new(mdp: &Mdp) -> Ell {
+        let (n, n_a) = (mdp.n_states(), mdp.n_actions());
+        let width = (0..n)
+            .flat_map(|s| (0..n_a).map(move |a| (s, a)))
+            .map(|(s, a)| mdp.row_range(s, a).len())
+            .max()
+            .unwrap_or(0);
+        let (next, prob, _) = mdp.transition_arrays();
+        let mut ell = Ell {
+            width,
+            next: (0..n_a * width).flat_map(|_| 0..n).collect(),
+            prob: vec![0.0; n_a * width * n],
+        };
+        for s in 0..n {
+            for a in 0..n_a {
+                for (k, e) in mdp.row_range(s, a).enumerate() {
+                    let at = (a * width + k) * n + s;
+                    ell.next[at] = next[e];
+                    ell.prob[at] = prob[e];
+                }
+            }
+        }
+        ell
+    }
+}
+
 fn deterministic_next(mdp: &Mdp) -> Option<Vec<usize>> {
     let (next, _, _) = mdp.transition_arrays();
-    let mut out = vec![0; mdp.n_states() * mdp.n_actions()];
-    for s in 0..mdp.n_states() {
-        for a in 0..mdp.n_actions() {
+    let (n, n_a) = (mdp.n_states(), mdp.n_actions());
+    let mut out = vec![0; n * n_a];
+    for s in 0..n {
+        for a in 0..n_a {
             let r = mdp.row_range(s, a);
             match r.len() {
                 0 => {}
-                1 => out[s * mdp.n_actions() + a] = next[r.start],
+                1 => out[a * n + s] = next[r.start],
                 _ => return None,
             }
         }

@@ -92,6 +92,67 @@ pub struct Mdp {
     pattern_t_start: Vec<usize>,
     pattern_t_rows: Vec<usize>,
     pattern_t_slot: Vec<usize>,
+    /// The pattern by diagonals, when it lies on few of them (a gridworld's).
+    diagonals: Option<Diagonals>,
+}
+
+/// The pattern of P_pi as a few diagonals: entry `(s, s + offsets[k])`. State-to-state
+/// products then run over contiguous slices (they vectorise) instead of gathering by index.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Diagonals {
+    /// Column minus row of each diagonal, ascending.
+    pub offsets: Vec<isize>,
+    /// Rows `lo..hi` of each diagonal whose column is a state.
+    pub rows: Vec<(usize, usize)>,
+    /// `slot[k * S + s]`: the pattern slot of `(s, s + offsets[k])`, [`Diagonals::ABSENT`] when
+    /// the pattern has no such entry.
+    pub slot: Vec<usize>,
+}
+
+impl Diagonals {
+    pub const ABSENT: usize = usize::MAX;
+    /// At most this many diagonals, covering at most this many times the pattern's entries.
+    const MAX_DIAGONALS: usize = 16;
+    const MAX_FILL: usize = 2;
+
+    fn of_pattern(n: usize, row_start: &[usize], cols: &[usize]) -> Option<Diagonals> {
+        let mut offsets: Vec<isize> = Vec::new();
+        for s in 0..n {
+            for &c in &cols[row_start[s]..row_start[s + 1]] {
+                let o = c as isize - s as isize;
+                if let Err(pos) = offsets.binary_search(&o) {
+                    if offsets.len() == Self::MAX_DIAGONALS {
+                        return None;
+                    }
+                    offsets.insert(pos, o);
+                }
+            }
+        }
+        if offsets.len() * n > Self::MAX_FILL * cols.len() {
+            return None;
+        }
+        let rows = offsets
+            .iter()
+            .map(|&o| {
+                let lo = (-o).max(0) as usize;
+                let hi = (n as isize - o.max(0)).max(lo as isize) as usize;
+                (lo, hi)
+            })
+            .collect();
+        let mut slot = vec![Self::ABSENT; offsets.len() * n];
+        for s in 0..n {
+            for e in row_start[s]..row_start[s + 1] {
+                let o = cols[e] as isize - s as isize;
+                let k = offsets.binary_search(&o).expect("collected above");
+                slot[k * n + s] = e;
+            }
+        }
+        Some(Diagonals {
+            offsets,
+            rows,
+            slot,
+        })
+    }
 }
 
 /// Unchecked description of an MDP; [`MdpBuilder::build`] validates it.
@@ -271,6 +332,7 @@ impl MdpBuilder {
                 fill[c] += 1;
             }
         }
+        let diagonals = Diagonals::of_pattern(n_s, &pattern_start, &pattern_cols);
         Ok(Mdp {
             n_states: n_s,
             n_actions: n_a,
@@ -287,6 +349,7 @@ impl MdpBuilder {
             pattern_t_start,
             pattern_t_rows,
             pattern_t_slot,
+            diagonals,
         })
     }
 }
@@ -356,6 +419,10 @@ impl Mdp {
             &self.pattern_t_rows,
             &self.pattern_t_slot,
         )
+    }
+    /// The pattern of P_pi by diagonals, when it lies on few (see [`Diagonals`]).
+    pub fn policy_diagonals(&self) -> Option<&Diagonals> {
+        self.diagonals.as_ref()
     }
     /// Number of stored transition entries.
     pub fn n_transitions(&self) -> usize {

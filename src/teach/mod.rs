@@ -119,12 +119,28 @@ impl Strategy {
     }
 }
 
+/// Relative difference below which two teacher scores are a tie.
+pub const TIE_TOLERANCE: f64 = 1e-9;
+
 impl Teacher {
-    /// The order in which the pool is given (indices into `task.demos`). Ties keep pool order.
+    /// The order in which the pool is given (indices into `task.demos`). Ties keep pool order;
+    /// scores within [`TIE_TOLERANCE`] (relative) of the first of a run count as tied, so that
+    /// round-off in the scores (P-CIRL's come from a soft value iteration) cannot reorder
+    /// demonstrations whose scores are equal in exact arithmetic.
     pub fn order(self, task: &Task, rng: &mut impl rand::Rng) -> Vec<usize> {
         let mut idx: Vec<usize> = (0..task.n_demos()).collect();
         let by = |key: &[f64], idx: &mut Vec<usize>| {
             idx.sort_by(|&a, &b| key[b].total_cmp(&key[a]).then(a.cmp(&b)));
+            let mut first = 0;
+            while first < idx.len() {
+                let top = key[idx[first]];
+                let tol = TIE_TOLERANCE * (1.0 + top.abs());
+                let end = (first..idx.len())
+                    .find(|&i| top - key[idx[i]] > tol)
+                    .unwrap_or(idx.len());
+                idx[first..end].sort_unstable();
+                first = end;
+            }
         };
         match self {
             Teacher::Random => idx.shuffle(rng),

@@ -5,7 +5,7 @@ use rand::Rng;
 
 use crate::irl::occupancy::{Horizon, feature_expectation, trajectory_features};
 use crate::irl::sample::sample_trajectory;
-use crate::irl::{DeterministicPolicy, IrlError, SoftSolver, SoftVi, optimal_policy};
+use crate::irl::{DeterministicPolicy, IrlError, SoftSolver, SoftVi, SoftViParams, optimal_policy};
 use crate::mdp::{Mdp, Trajectory};
 
 /// An MDP with a true reward and the expert's pool of demonstrations.
@@ -28,6 +28,9 @@ pub struct Task {
     /// <w*, mu_xi> of each demonstration (R-CIRL).
     pub demo_reward: Vec<f64>,
 }
+
+/// Value error bound of the teacher's soft policy pi_w* (P-CIRL's scores).
+const TEACHER_TOL: f64 = 1e-11;
 
 impl Task {
     /// Build a task: the expert's optimal policy by hard value iteration, one demonstration of
@@ -110,7 +113,14 @@ impl Task {
             }
             mean
         });
-        let mut solver = SoftSolver::new(&mdp, soft_vi);
+        // The teacher's pi_w* to near machine precision, so that demonstrations with equal
+        // probabilities get equal scores (up to round-off) and the teachers' tie rule applies.
+        let teacher_vi = SoftViParams {
+            tol: soft_vi.tol().min(TEACHER_TOL),
+            ..SoftViParams::default()
+        }
+        .check()?;
+        let mut solver = SoftSolver::new(&mdp, teacher_vi);
         solver.solve(&reward)?;
         let log_pi = solver.log_policy();
         let n_a = mdp.n_actions();
