@@ -152,6 +152,12 @@ fn diagonal_visitation_matches_dense_propagation() {
         let pi = solver.policy();
         let mut p = vec![0.0; mdp.policy_pattern().1.len()];
         fill_policy_matrix(&mdp, pi, &mut p);
+        // The solver's own P_pi, by diagonal, is the same matrix.
+        let mut by_diagonal = vec![f64::NAN; p.len()];
+        solver.policy_matrix(&mut by_diagonal);
+        for (x, y) in by_diagonal.iter().zip(&p) {
+            assert!((x - y).abs() < 1e-15, "{x} vs {y}");
+        }
         let mut one_hot = vec![0.0; n];
         one_hot[57] = 1.0;
         let h = 40;

@@ -33,7 +33,6 @@ impl LearningRate {
 /// An online MaxEnt learner: reward weights and a warm-started soft value iteration.
 #[derive(Debug, Clone)]
 pub struct MaxEntLearner<'m> {
-    mdp: &'m Mdp,
     solver: SoftSolver<'m>,
     w: Vec<f64>,
     steps: usize,
@@ -59,7 +58,6 @@ impl<'m> MaxEntLearner<'m> {
             });
         }
         Ok(MaxEntLearner {
-            mdp,
             solver: SoftSolver::new(mdp, soft_vi),
             w: w0,
             steps: 0,
@@ -78,8 +76,7 @@ impl<'m> MaxEntLearner<'m> {
 
     /// Compute pi_wt by soft value iteration (warm-started from the previous solve).
     pub fn solve(&mut self) -> Result<&SoftSolver<'m>, IrlError> {
-        let reward = self.mdp.reward(&self.w);
-        self.solver.solve(&reward)?;
+        self.solver.solve_weights(&self.w)?;
         Ok(&self.solver)
     }
 

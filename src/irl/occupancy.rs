@@ -135,8 +135,8 @@ fn propagate_diagonals / propagate_diagonals_with(
                 let pv: &[f64; BLOCK] = p.values[k * p.padded + b..k * p.padded + b + BLOCK]
                     .try_into()
                     .expect("whole blocks");
-                let from = (front + b) as isize - o;
-                let x: &[f64; BLOCK] = d[from as usize..from as usize + BLOCK]
+                let from = ((front + b) as isize - o) as usize;
+                let x: &[f64; BLOCK] = d[from..from + BLOCK]
                     .try_into()
                     .expect("padded on both sides");
                 for r in 0..BLOCK {

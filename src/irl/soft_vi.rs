@@ -107,16 +107,15 @@ pub struct SolveStats {
 ///
 /// The Bellman evaluation works on action-major tables (`[A * S]`, `_t` fields) so that the max,
 /// the `exp`s, the sums over actions and the `ln`s all run over contiguous per-action slices
-/// (vectorised); the state-major `[S * A]` tables the accessors return are written from them
-/// when the solve ends (and before a factorisation, which reads the policy).
+/// (vectorised); the state-major `[S * A]` policy is written from them when the solve ends (and
+/// before a factorisation, which reads it).
 #[derive(Debug, Clone)]
 pub struct SoftSolver<'m> {
     mdp: &'m Mdp,
     params: SoftVi,
     v: Vec<f64>,
     next_v: Vec<f64>,
-    /// Q and pi, `[S * A]`, as of the last [`SoftSolver::write_state_major`].
-    q: Vec<f64>,
+    /// pi, `[S * A]`, as of the last [`SoftSolver::write_state_major`].
     policy: Vec<f64>,
     /// Q, pi, r and the availability mask (1 or 0), `[A * S]`.
     q_t: Vec<f64>,
@@ -163,7 +162,6 @@ impl<'m> SoftSolver<'m> {
             params,
             v: vec![0.0; n],
             next_v: vec![0.0; n],
-            q: vec![0.0; n * a],
             policy: vec![0.0; n * a],
             q_t: vec![0.0; n * a],
             policy_t: vec![0.0; n * a],
@@ -196,14 +194,54 @@ impl<'m> SoftSolver<'m> {
 
     /// Solve for the reward table `reward[s * A + a]` (see [`Mdp::reward`]).
     pub fn solve(&mut self, reward: &[f64]) -> Result<(), IrlError> {
-        assert_eq!(reward.len(), self.q.len(), "reward table must be [S * A]");
-        self.stats = SolveStats::default();
+        assert_eq!(
+            reward.len(),
+            self.policy.len(),
+            "reward table must be [S * A]"
+        );
         let (n, n_a) = (self.mdp.n_states(), self.mdp.n_actions());
         for (s, row) in reward.chunks_exact(n_a).enumerate() {
             for (a, &r) in row.iter().enumerate() {
                 self.reward_t[a * n + s] = r;
             }
         }
+        self.solve_current_reward()
+    }
+
+    /// Solve for the reward <w, phi(s, a)> (the same as `solve(&mdp.reward(w))`, without the
+    /// state-major table: with state-only features one dot product per state).
+    pub fn solve_weights(&mut self, w: &[f64]) -> Result<(), IrlError> {
+        let mdp = self.mdp;
+        let (n, n_a, d) = (mdp.n_states(), mdp.n_actions(), mdp.n_features());
+        assert_eq!(
+            w.len(),
+            d,
+            "weight vector length must equal the feature count"
+        );
+        let dot = |phi: &[f64]| -> f64 { phi.iter().zip(w).map(|(x, y)| x * y).sum() };
+        if let Some(phi) = mdp.state_features() {
+            let flat = phi.as_slice().expect("state features are standard layout");
+            for (s, row) in flat.chunks_exact(d).enumerate() {
+                let r = dot(row);
+                for a in 0..n_a {
+                    let i = a * n + s;
+                    self.reward_t[i] = if self.mask_t[i] > 0.0 { r } else { 0.0 };
+                }
+            }
+        } else {
+            let flat = mdp
+                .features()
+                .as_slice()
+                .expect("features are standard layout");
+            for (i, row) in flat.chunks_exact(d).enumerate() {
+                self.reward_t[(i % n_a) * n + i / n_a] = dot(row);
+            }
+        }
+        self.solve_current_reward()
+    }
+
+    fn solve_current_reward(&mut self) -> Result<(), IrlError> {
+        self.stats = SolveStats::default();
         let out = match self.params.method {
             SoftMethod::Sweeps => self.solve_sweeps(),
             SoftMethod::Newton => self.solve_newton(),
@@ -214,18 +252,12 @@ impl<'m> SoftSolver<'m> {
         out
     }
 
-    /// Copy Q and pi of the last Bellman evaluation into the `[S * A]` tables.
+    /// Copy pi of the last Bellman evaluation into the `[S * A]` table.
     fn write_state_major(&mut self) {
         let (n, n_a) = (self.mdp.n_states(), self.mdp.n_actions());
-        for (s, (q, p)) in self
-            .q
-            .chunks_exact_mut(n_a)
-            .zip(self.policy.chunks_exact_mut(n_a))
-            .enumerate()
-        {
-            for a in 0..n_a {
-                q[a] = self.q_t[a * n + s];
-                p[a] = self.policy_t[a * n + s];
+        for (s, p) in self.policy.chunks_exact_mut(n_a).enumerate() {
+            for (a, p) in p.iter_mut().enumerate() {
+                *p = self.policy_t[a * n + s];
             }
         }
     }
@@ -297,8 +329,9 @@ impl<'m> SoftSolver<'m> {
         self.stats.factorisations += 1;
         let mdp = self.mdp;
         let (row_start, cols) = mdp.policy_pattern();
-        self.write_state_major();
-        fill_policy_matrix(mdp, &self.policy, &mut self.p_values);
+        let mut p_values = std::mem::take(&mut self.p_values);
+        self.policy_matrix_of_last_evaluation(&mut p_values);
+        self.p_values = p_values;
         if self.ordering.is_none() {
             self.ordering = Some(BandOrdering::for_pattern(mdp.n_states(), row_start, cols));
         }
@@ -306,6 +339,26 @@ impl<'m> SoftSolver<'m> {
         let lu = self.lu.get_or_insert_with(|| BandLu::new(ordering));
         lu.factor_i_minus_gamma_p(mdp.gamma(), row_start, cols, &self.p_values);
         self.has_factor = true;
+    }
+
+    /// P_pi(s, s') of the last solve's policy on the MDP's policy pattern (what
+    /// [`fill_policy_matrix`] gives for [`SoftSolver::policy`], from the solver's own tables:
+    /// by diagonal when the MDP has them).
+    pub fn policy_matrix(&self, out: &mut [f64]) {
+        match (&self.by_diagonal, self.mdp.policy_diagonals()) {
+            (Some(t), Some(d)) => {
+                policy_matrix_by_diagonal(t, d, &self.policy_t, self.mdp.n_states(), out)
+            }
+            _ => fill_policy_matrix(self.mdp, &self.policy, out),
+        }
+    }
+
+    /// [`SoftSolver::policy_matrix`] in the middle of a solve.
+    fn policy_matrix_of_last_evaluation(&mut self, out: &mut [f64]) {
+        if self.by_diagonal.is_none() {
+            self.write_state_major();
+        }
+        self.policy_matrix(out);
     }
 
     /// V of the last solve.
@@ -317,22 +370,24 @@ impl<'m> SoftSolver<'m> {
         &self.policy
     }
     /// Q(s, a) of the last solve, `[S * A]`, -inf on unavailable pairs.
-    pub fn q(&self) -> &[f64] {
-        &self.q
+    pub fn q(&self) -> Vec<f64> {
+        self.state_major(|_, q| q)
     }
     /// log pi(a|s) of the last solve, -inf on unavailable pairs.
     pub fn log_policy(&self) -> Vec<f64> {
-        let n_a = self.mdp.n_actions();
-        self.q
-            .iter()
-            .enumerate()
-            .map(|(i, &q)| {
-                if q == f64::NEG_INFINITY {
-                    q
-                } else {
-                    q - self.v[i / n_a]
-                }
-            })
+        self.state_major(|s, q| {
+            if q == f64::NEG_INFINITY {
+                q
+            } else {
+                q - self.v[s]
+            }
+        })
+    }
+    /// `f(s, Q(s, a))` as an `[S * A]` table.
+    fn state_major(&self, f: impl Fn(usize, f64) -> f64) -> Vec<f64> {
+        let (n, n_a) = (self.mdp.n_states(), self.mdp.n_actions());
+        (0..n * n_a)
+            .map(|i| f(i / n_a, self.q_t[(i % n_a) * n + i / n_a]))
             .collect()
     }
     pub fn stats(&self) -> SolveStats {
@@ -594,6 +649,42 @@ fn deterministic_next(mdp: &Mdp) -> Option<Vec<usize>> {
         }
     }
     Some(out)
+}
+
+multiversion! {
+/// P_pi(s, s + o_k) = sum_a pi(a|s) T(s + o_k | s, a), diagonal by diagonal over the actions
+/// that use it, written to the pattern slots.
+fn policy_matrix_by_diagonal / policy_matrix_by_diagonal_with(
+    t: &DiagonalTransitions,
+    diagonals: &crate::mdp::Diagonals,
+    policy_t: &[f64],
+    n: usize,
+    out: &mut [f64],
+) {
+    let k_max = t.offsets.len();
+    let mut acc = vec![0.0; n];
+    for k in 0..k_max {
+        acc.fill(0.0);
+        for (a, used) in t.used.iter().enumerate() {
+            if !used.contains(&k) {
+                continue;
+            }
+            let at = (a * k_max + k) * n;
+            for ((x, &p), &q) in acc
+                .iter_mut()
+                .zip(&policy_t[a * n..(a + 1) * n])
+                .zip(&t.prob[at..at + n])
+            {
+                *x += p * q;
+            }
+        }
+        for (&e, &x) in diagonals.slot[k * n..(k + 1) * n].iter().zip(&acc) {
+            if e != crate::mdp::Diagonals::ABSENT {
+                out[e] = x;
+            }
+        }
+    }
+}
 }
 
 /// Values of P_pi(s, s') = sum_a pi(a|s) T(s'|s,a) on the MDP's policy pattern.

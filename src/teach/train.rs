@@ -9,7 +9,6 @@ use crate::irl::occupancy::{
     Horizon, feature_expectation_mc, features_from_each_start, features_from_visitation,
     visitation_finite,
 };
-use crate::irl::soft_vi::fill_policy_matrix;
 use crate::irl::{IrlError, LearningRate, MaxEntLearner, SoftVi};
 
 /// How the learner computes its own feature expectation mu_pi_wt.
@@ -99,7 +98,7 @@ pub fn train(
         };
         let solver = learner.solve()?;
         let policy = solver.policy().to_vec();
-        fill_policy_matrix(mdp, &policy, &mut p_values);
+        solver.policy_matrix(&mut p_values);
         if done {
             let visits = visitation_finite(mdp, &p_values, &[mdp.start()], h);
             let mu = features_from_visitation(mdp, &policy, &visits[0]);
