@@ -121,6 +121,10 @@ pub struct SoftSolver<'m> {
     q_t: Vec<f64>,
     policy_t: Vec<f64>,
     reward_t: Vec<f64>,
+    /// r of the last converged solve, `[A * S]` (for [`SoftSolver::predict`]).
+    last_reward_t: Vec<f64>,
+    /// Whether V, pi and `last_reward_t` are a converged solution.
+    converged: bool,
     mask_t: Vec<f64>,
     /// For MDPs whose every available pair moves to one state with certainty: that state per
     /// pair (0 where unavailable), `[A * S]`, for a faster Bellman evaluation.
@@ -166,6 +170,8 @@ impl<'m> SoftSolver<'m> {
             q_t: vec![0.0; n * a],
             policy_t: vec![0.0; n * a],
             reward_t: vec![0.0; n * a],
+            last_reward_t: vec![0.0; n * a],
+            converged: false,
             mask_t,
             single_next_t: deterministic_next(mdp),
             ell: (deterministic_next(mdp).is_none() && mdp.policy_diagonals().is_none())
@@ -190,6 +196,7 @@ impl<'m> SoftSolver<'m> {
     pub fn reset(&mut self) {
         self.v.fill(0.0);
         self.has_factor = false;
+        self.converged = false;
     }
 
     /// Solve for the reward table `reward[s * A + a]` (see [`Mdp::reward`]).
@@ -246,10 +253,45 @@ impl<'m> SoftSolver<'m> {
             SoftMethod::Sweeps => self.solve_sweeps(),
             SoftMethod::Newton => self.solve_newton(),
         };
+        self.converged = out.is_ok();
+        if self.converged {
+            self.last_reward_t.clone_from(&self.reward_t);
+        }
         self.write_state_major();
         self.totals.bellman_evaluations += self.stats.bellman_evaluations;
         self.totals.factorisations += self.stats.factorisations;
         out
+    }
+
+    /// After a converged solve, a first-order step for the new reward in place of the first
+    /// Bellman evaluation: B_new(V) - V = sum_a pi(a|s) (r_new - r_old)(s, a) + O(|dr|^2), since
+    /// B_old(V) = V, so one solve with the current factors moves V most of the way (the chord
+    /// step the first evaluation would have led to, without it). Returns the size of the
+    /// predicted residual, for the refactorisation test of the first iteration.
+    fn predict(&mut self) -> Option<f64> {
+        if !(self.converged && self.has_factor) {
+            return None;
+        }
+        let n = self.mdp.n_states();
+        let rhs = &mut self.residual;
+        rhs.fill(0.0);
+        for ((p, r), old) in self
+            .policy_t
+            .chunks_exact(n)
+            .zip(self.reward_t.chunks_exact(n))
+            .zip(self.last_reward_t.chunks_exact(n))
+        {
+            for (((x, &p), &r), &o) in rhs.iter_mut().zip(p).zip(r).zip(old) {
+                *x += p * (r - o);
+            }
+        }
+        let size = rhs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let lu = self.lu.as_ref().expect("has_factor");
+        lu.solve(rhs, &mut self.scratch);
+        for (v, d) in self.v.iter_mut().zip(rhs.iter()) {
+            *v += d;
+        }
+        Some(size)
     }
 
     /// Copy pi of the last Bellman evaluation into the `[S * A]` table.
@@ -283,7 +325,7 @@ impl<'m> SoftSolver<'m> {
     fn solve_newton(&mut self) -> Result<(), IrlError> {
         let gamma = self.mdp.gamma();
         let stop = self.params.tol * (1.0 - gamma);
-        let mut previous = f64::INFINITY;
+        let mut previous = self.predict().unwrap_or(f64::INFINITY);
         let mut last = f64::INFINITY;
         for _ in 0..self.params.max_iter {
             let res = self.bellman();
