@@ -65,13 +65,6 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     p * f64::from_bits(bits)
 }
 
-/// `out[i] = e^(x[i])` for non-positive inputs.
-pub fn exp_nonpositive_slice(x: &[f64], out: &mut [f64]) {
-    for (o, &v) in out.iter_mut().zip(x) {
-        *o = exp_nonpositive(v);
-    }
-}
-
 const INV_ODD: [f64; 11] = [
     1.0,
     1.0 / 3.0,

@@ -114,25 +114,25 @@ pub fn requested() -> Result<Option<Width>, String> {
 macro_rules! multiversion {
     (
         $(#[$meta:meta])*
-        $vis:vis fn $name:ident $(<$g:ident : $bound:path>)? / $with:ident ( $($arg:ident : $ty:ty),* $(,)? ) $(-> $ret:ty)? $body:block
+        $vis:vis fn $name:ident / $with:ident ( $($arg:ident : $ty:ty),* $(,)? ) $(-> $ret:ty)? $body:block
     ) => {
         $(#[$meta])*
-        $vis fn $name $(<$g: $bound>)? ($($arg: $ty),*) $(-> $ret)? {
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
             $with($crate::irl::simd::width(), $($arg),*)
         }
 
         #[allow(dead_code)]
-        $vis fn $with $(<$g: $bound>)? (width: $crate::irl::simd::Width, $($arg: $ty),*) $(-> $ret)? {
+        $vis fn $with(width: $crate::irl::simd::Width, $($arg: $ty),*) $(-> $ret)? {
             #[inline(always)]
-            fn body $(<$g: $bound>)? ($($arg: $ty),*) $(-> $ret)? $body
+            fn body($($arg: $ty),*) $(-> $ret)? $body
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2")]
-                fn avx2 $(<$g: $bound>)? ($($arg: $ty),*) $(-> $ret)? {
+                fn avx2($($arg: $ty),*) $(-> $ret)? {
                     body($($arg),*)
                 }
                 #[target_feature(enable = "avx512f")]
-                fn avx512 $(<$g: $bound>)? ($($arg: $ty),*) $(-> $ret)? {
+                fn avx512($($arg: $ty),*) $(-> $ret)? {
                     body($($arg),*)
                 }
                 if width.available() {

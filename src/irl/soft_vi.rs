@@ -12,7 +12,8 @@
 //!   (I - gamma P_pi) dV = B(V) - V. Near the solution the factorisation of an earlier policy is
 //!   reused (a chord step) and refreshed only when the residual stops shrinking fast, so a
 //!   warm-started solve after a small change of w costs a few Bellman evaluations and
-//!   triangular solves.
+//!   triangular solves; it starts with a first-order step for the change of r, taken without
+//!   a Bellman evaluation (see `SoftSolver::predict`).
 //!
 //! Both stop when ||B(V) - V||_inf <= tol * (1 - gamma), which bounds the value error by `tol`
 //! and the error of log pi by about 2 * tol.
