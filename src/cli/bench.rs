@@ -130,7 +130,7 @@ fn kernels(soft_vi: crate::irl::SoftVi, runs: usize) -> anyhow::Result<()> {
     let mut lu = BandLu::new(&ordering);
     let reps = runs * 40;
     println!(
-        "grid1  inner loops, us per call ({reps} calls): Bellman evaluation (a converged solve) | banded LU factorisation (bandwidths {:?}) | LU solve | visitation, H = {}",
+        "grid1  inner loops, us per call ({reps} calls): warm solve at the same reward (a zero first-order step, one Bellman evaluation) | banded LU factorisation (bandwidths {:?}) | LU solve | visitation, H = {}",
         ordering.bandwidths(),
         task.horizon
     );
