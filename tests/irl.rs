@@ -70,6 +70,50 @@ fn soft_policies_are_distributions_and_both_methods_agree() {
     }
 }
 
+/// Each way the solver evaluates E V(s') (by diagonal on the grids, deterministic or not, one
+/// next state per pair on Hanoi) satisfies the soft Bellman equation, computed independently,
+/// before and after a warm solve's first-order start.
+#[test]
+fn every_transition_layout_satisfies_the_soft_bellman_equation() {
+    let grid = grid::gridworld().unwrap();
+    for mdp in [
+        grid.clone(),
+        grid.with_slip(0.3).unwrap(),
+        hanoi::hanoi().unwrap(),
+    ] {
+        let (a, d) = (mdp.n_actions(), mdp.n_features());
+        let mut solver = SoftSolver::new(&mdp, params(1e-11, SoftMethod::Newton));
+        for seed in 0..3 {
+            let w = random_weights(40 + seed, d);
+            let r = mdp.reward(&w);
+            solver.solve_weights(&w).unwrap();
+            for s in 0..mdp.n_states() {
+                let terms: Vec<f64> = mdp
+                    .available_actions(s)
+                    .map(|b| {
+                        let ev: f64 = mdp
+                            .transitions(s, b)
+                            .map(|(t, p)| p * solver.value()[t])
+                            .sum();
+                        r[s * a + b] + mdp.gamma() * ev
+                    })
+                    .collect();
+                let m = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let v = m + terms.iter().map(|q| (q - m).exp()).sum::<f64>().ln();
+                assert!(
+                    (v - solver.value()[s]).abs() < 1e-9,
+                    "state {s}: {v} vs {}",
+                    solver.value()[s]
+                );
+                let row = &solver.policy()[s * a..(s + 1) * a];
+                for (b, q) in mdp.available_actions(s).zip(&terms) {
+                    assert!((row[b] - (q - v).exp()).abs() < 1e-9);
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn warm_started_solves_match_cold_ones() {
     let mdp = random_mdp(3, 30, 4, 5, 0.9);

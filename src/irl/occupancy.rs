@@ -33,9 +33,10 @@ impl Horizon {
 
 /// Discounted state visitation over `horizon` steps for several start distributions at once,
 /// with P_pi given by its values on the MDP's policy pattern. When the pattern lies on a few
-/// diagonals (gridworlds) each step d_{t+1}(s + o) += P(s, s + o) d_t(s) runs diagonal by
-/// diagonal over contiguous slices; otherwise it gathers d_{t+1}(s') = sum_s P(s, s') d_t(s)
-/// column by column of P (no scattered writes), one or two starts per pass.
+/// diagonals (gridworlds) each step pulls d_{t+1}(t) = sum_k P(t - o_k, t) d_t(t - o_k) from
+/// shifted contiguous slices, a block of states at a time; otherwise it gathers
+/// d_{t+1}(s') = sum_s P(s, s') d_t(s) column by column of P (no scattered writes), one or two
+/// starts per pass.
 pub fn visitation_finite(
     mdp: &Mdp,
     p_values: &[f64],
