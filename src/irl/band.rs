@@ -367,12 +367,12 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0f64; 4];
     for (x, y) in a[..split].chunks_exact(4).zip(b[..split].chunks_exact(4)) {
         for k in 0..4 {
-            acc[k] = acc[k] + x[k] * y[k];
+            acc[k] += x[k] * y[k];
         }
     }
     let mut tail = 0.0;
     for (&x, &y) in a[split..].iter().zip(&b[split..]) {
-        tail = tail + x * y;
+        tail += x * y;
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
