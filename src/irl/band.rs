@@ -254,7 +254,9 @@ fn eliminate<const PL: usize>(lu: &mut BandLu) {
     }
 }
 
-/// [`eliminate`] for any padded bandwidth.
+/// [`eliminate`] for any padded bandwidth. (Written out again rather than sharing a body with
+/// runtime lengths: with the multipliers in a `[f64; PL]` the factorisation takes 30 us on
+/// grid 1, with slices of constant length 79 us.)
 #[inline(always)]
 fn eliminate_any(lu: &mut BandLu) {
     let (n, ku, pl, pu, w) = (lu.n, lu.ku, lu.pl, lu.pu, lu.width);
@@ -285,75 +287,49 @@ multiversion! {
 /// `A x = b` by forward then backward column-oriented substitution, in whole vectors.
 fn solve / solve_with(lu: &BandLu, b: &mut [f64], scratch: &mut Vec<f64>) {
     lu.load(b, scratch);
+    // As in `factor_in_place`: the common bandwidths as literals.
     match (lu.pl, lu.pu) {
-        (8, 8) => substitute::<8, 8>(lu, scratch),
-        (16, 16) => substitute::<16, 16>(lu, scratch),
-        (24, 24) => substitute::<24, 24>(lu, scratch),
-        (32, 32) => substitute::<32, 32>(lu, scratch),
-        (40, 40) => substitute::<40, 40>(lu, scratch),
-        (48, 48) => substitute::<48, 48>(lu, scratch),
-        _ => substitute_any(lu, scratch),
+        (8, 8) => substitute(lu, scratch, 8, 8),
+        (16, 16) => substitute(lu, scratch, 16, 16),
+        (24, 24) => substitute(lu, scratch, 24, 24),
+        (32, 32) => substitute(lu, scratch, 32, 32),
+        (40, 40) => substitute(lu, scratch, 40, 40),
+        (48, 48) => substitute(lu, scratch, 48, 48),
+        (pl, pu) => substitute(lu, scratch, pl, pu),
     }
     lu.store(scratch, b);
 }
 }
 
-/// The substitutions with the padded bandwidths known at compile time. Row i of the system is
-/// `y[pu + i]`.
+/// The substitutions with padded bandwidths `pl`, `pu` (= `lu.pl`, `lu.pu`). Row i of the
+/// system is `y[pu + i]`.
 #[inline(always)]
-fn substitute<const PL: usize, const PU: usize>(lu: &BandLu, y: &mut [f64]) {
+fn substitute(lu: &BandLu, y: &mut [f64], pl: usize, pu: usize) {
     let (n, w) = (lu.n, lu.width);
-    debug_assert_eq!((lu.pl, lu.pu), (PL, PU));
+    debug_assert_eq!((lu.pl, lu.pu), (pl, pu));
     // L y = b, unit diagonal: y[j] is final, then leaves column j of L * y[j] below it. The
     // next y[j + 1] is also computed in a register (the same operation as its vector lane), so
     // the serial chain does not wait for the vector store to reach memory.
-    let mut carry = y[PU];
+    let mut carry = y[pu];
     for j in 0..n {
         let yj = carry;
-        let col: &[f64; PL] = lu.data[j * w + PU + 1..j * w + PU + 1 + PL]
-            .try_into()
-            .expect("PL rows below the diagonal");
-        let below: &mut [f64; PL] = (&mut y[PU + j + 1..PU + j + 1 + PL])
-            .try_into()
-            .expect("PL rows of padding");
+        let col = &lu.data[j * w + pu + 1..j * w + pu + 1 + pl];
+        let below = &mut y[pu + j + 1..pu + j + 1 + pl];
         carry = below[0] - col[0] * yj;
-        for r in 0..PL {
-            below[r] -= col[r] * yj;
+        for (t, &c) in below.iter_mut().zip(col) {
+            *t -= c * yj;
         }
     }
     // U x = y: x[j] = y[j] / U(j, j), then column j of U above the diagonal (rows j - pu ..),
     // the next y[j - 1] again carried in a register.
-    let mut carry = y[PU + n - 1];
+    let mut carry = y[pu + n - 1];
     for j in (0..n).rev() {
         let xj = carry * lu.inv_pivot[j];
-        y[PU + j] = xj;
-        let col: &[f64; PU] = lu.data[j * w..j * w + PU]
-            .try_into()
-            .expect("PU rows above the diagonal");
-        let above: &mut [f64; PU] = (&mut y[j..j + PU]).try_into().expect("PU rows");
-        carry = above[PU - 1] - col[PU - 1] * xj;
-        for r in 0..PU {
-            above[r] -= col[r] * xj;
-        }
-    }
-}
-
-/// [`substitute`] for any padded bandwidths.
-#[inline(always)]
-fn substitute_any(lu: &BandLu, y: &mut [f64]) {
-    let (n, pl, pu, w) = (lu.n, lu.pl, lu.pu, lu.width);
-    for j in 0..n {
-        let yj = y[pu + j];
-        let col = &lu.data[j * w + pu + 1..j * w + pu + 1 + pl];
-        for (t, &c) in y[pu + j + 1..pu + j + 1 + pl].iter_mut().zip(col) {
-            *t -= c * yj;
-        }
-    }
-    for j in (0..n).rev() {
-        let xj = y[pu + j] * lu.inv_pivot[j];
         y[pu + j] = xj;
         let col = &lu.data[j * w..j * w + pu];
-        for (t, &c) in y[j..j + pu].iter_mut().zip(col) {
+        let above = &mut y[j..j + pu];
+        carry = above[pu - 1] - col[pu - 1] * xj;
+        for (t, &c) in above.iter_mut().zip(col) {
             *t -= c * xj;
         }
     }
