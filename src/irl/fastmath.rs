@@ -32,6 +32,28 @@ const INV_FACT: [f64; 14] = [
     1.0 / 6227020800.0,
 ];
 
+/// sum_j c[j] x^j by Estrin's scheme: neighbouring terms paired with x, those pairs with x^2,
+/// and so on (an odd one out carried up a level), so the dependency chain is logarithmic in N
+/// rather than linear as in Horner's rule.
+#[inline(always)]
+fn estrin<const N: usize>(c: &[f64; N], x: f64) -> f64 {
+    let mut terms = *c;
+    let mut len = N;
+    let mut power = x;
+    while len > 1 {
+        let half = len / 2;
+        for i in 0..half {
+            terms[i] = terms[2 * i] + terms[2 * i + 1] * power;
+        }
+        if len % 2 == 1 {
+            terms[half] = terms[len - 1];
+        }
+        len = half + len % 2;
+        power = power * power;
+    }
+    terms[0]
+}
+
 /// e^x for x <= 0 (inputs below -708, including -inf, give e^-708).
 #[inline(always)]
 pub fn exp_nonpositive(x: f64) -> f64 {
@@ -39,24 +61,7 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     let t = x * LOG2E + ROUNDER;
     let n = t - ROUNDER;
     let r = (x - n * LN2_HI) - n * LN2_LO;
-    // Estrin's scheme: independent pairs, then powers of r, so the dependency chain is short.
-    let c = &INV_FACT;
-    let r2 = r * r;
-    let r4 = r2 * r2;
-    let r8 = r4 * r4;
-    let p01 = c[0] + c[1] * r;
-    let p23 = c[2] + c[3] * r;
-    let p45 = c[4] + c[5] * r;
-    let p67 = c[6] + c[7] * r;
-    let p89 = c[8] + c[9] * r;
-    let p1011 = c[10] + c[11] * r;
-    let p1213 = c[12] + c[13] * r;
-    let p03 = p01 + p23 * r2;
-    let p47 = p45 + p67 * r2;
-    let p811 = p89 + p1011 * r2;
-    let p07 = p03 + p47 * r4;
-    let p813 = p811 + p1213 * r4;
-    let p = p07 + p813 * r8;
+    let p = estrin(&INV_FACT, r);
     let bits = t
         .to_bits()
         .wrapping_sub(ROUNDER.to_bits())
@@ -93,22 +98,8 @@ pub fn ln_positive(x: f64) -> f64 {
     let m = m0 * (1.0 - 0.5 * big as f64);
     let e = (e0 + big) as f64;
     let s = (m - 1.0) / (m + 1.0);
-    // sum_j s2^j / (2j + 1) by Estrin's scheme (a short dependency chain, as in `exp`).
-    let c = &INV_ODD;
-    let s2 = s * s;
-    let s4 = s2 * s2;
-    let s8 = s4 * s4;
-    let s16 = s8 * s8;
-    let q01 = c[0] + c[1] * s2;
-    let q23 = c[2] + c[3] * s2;
-    let q45 = c[4] + c[5] * s2;
-    let q67 = c[6] + c[7] * s2;
-    let q89 = c[8] + c[9] * s2;
-    let q03 = q01 + q23 * s4;
-    let q47 = q45 + q67 * s4;
-    let q810 = q89 + c[10] * s4;
-    let q07 = q03 + q47 * s8;
-    let p = q07 + q810 * s16;
+    // sum_j s2^j / (2j + 1)
+    let p = estrin(&INV_ODD, s * s);
     e * LN2_HI + (2.0 * s * p + e * LN2_LO)
 }
 

@@ -127,16 +127,11 @@ pub struct SoftSolver<'m> {
     /// Whether V, pi and `last_reward_t` are a converged solution.
     converged: bool,
     mask_t: Vec<f64>,
-    /// For MDPs whose every available pair moves to one state with certainty: that state per
-    /// pair (0 where unavailable), `[A * S]`, for a faster Bellman evaluation.
-    single_next_t: Option<Vec<usize>>,
-    /// Otherwise the transitions padded to the longest row (see [`Ell`]).
-    ell: Option<Ell>,
-    /// When P_pi's pattern lies on few diagonals, the transitions by diagonal (used first).
-    by_diagonal: Option<DiagonalTransitions>,
-    /// V with zeros around it, for the shifted reads of `by_diagonal`.
+    /// The transitions in the layout the Bellman evaluation reads.
+    transitions: Layout,
+    /// V with zeros around it, for the shifted reads of [`Layout::ByDiagonal`].
     v_padded: Vec<f64>,
-    /// E[V(s')] per state of one action.
+    /// E[V(s')] per pair, `[A * S]`.
     expected: Vec<f64>,
     /// max_a Q(s, a) and sum_a exp(Q(s, a) - max), per state.
     best: Vec<f64>,
@@ -174,12 +169,9 @@ impl<'m> SoftSolver<'m> {
             last_reward_t: vec![0.0; n * a],
             converged: false,
             mask_t,
-            single_next_t: deterministic_next(mdp),
-            ell: (deterministic_next(mdp).is_none() && mdp.policy_diagonals().is_none())
-                .then(|| Ell::new(mdp)),
-            by_diagonal: DiagonalTransitions::new(mdp),
+            transitions: Layout::of(mdp),
             v_padded: Vec::new(),
-            expected: vec![0.0; n],
+            expected: vec![0.0; n * a],
             best: vec![0.0; n],
             sums: vec![0.0; n],
             p_values: vec![0.0; nnz],
@@ -219,32 +211,10 @@ impl<'m> SoftSolver<'m> {
     /// Solve for the reward <w, phi(s, a)> (the same as `solve(&mdp.reward(w))`, without the
     /// state-major table: with state-only features one dot product per state).
     pub fn solve_weights(&mut self, w: &[f64]) -> Result<(), IrlError> {
-        let mdp = self.mdp;
-        let (n, n_a, d) = (mdp.n_states(), mdp.n_actions(), mdp.n_features());
-        assert_eq!(
-            w.len(),
-            d,
-            "weight vector length must equal the feature count"
-        );
-        let dot = |phi: &[f64]| -> f64 { phi.iter().zip(w).map(|(x, y)| x * y).sum() };
-        if let Some(phi) = mdp.state_features() {
-            let flat = phi.as_slice().expect("state features are standard layout");
-            for (s, row) in flat.chunks_exact(d).enumerate() {
-                let r = dot(row);
-                for a in 0..n_a {
-                    let i = a * n + s;
-                    self.reward_t[i] = if self.mask_t[i] > 0.0 { r } else { 0.0 };
-                }
-            }
-        } else {
-            let flat = mdp
-                .features()
-                .as_slice()
-                .expect("features are standard layout");
-            for (i, row) in flat.chunks_exact(d).enumerate() {
-                self.reward_t[(i % n_a) * n + i / n_a] = dot(row);
-            }
-        }
+        let n = self.mdp.n_states();
+        let reward_t = &mut self.reward_t;
+        self.mdp
+            .for_each_reward(w, |s, a, r| reward_t[a * n + s] = r);
         self.solve_current_reward()
     }
 
@@ -388,8 +358,8 @@ impl<'m> SoftSolver<'m> {
     /// [`fill_policy_matrix`] gives for [`SoftSolver::policy`], from the solver's own tables:
     /// by diagonal when the MDP has them).
     pub fn policy_matrix(&self, out: &mut [f64]) {
-        match (&self.by_diagonal, self.mdp.policy_diagonals()) {
-            (Some(t), Some(d)) => {
+        match (&self.transitions, self.mdp.policy_diagonals()) {
+            (Layout::ByDiagonal(t), Some(d)) => {
                 policy_matrix_by_diagonal(t, d, &self.policy_t, self.mdp.n_states(), out)
             }
             _ => fill_policy_matrix(self.mdp, &self.policy, out),
@@ -398,7 +368,7 @@ impl<'m> SoftSolver<'m> {
 
     /// [`SoftSolver::policy_matrix`] in the middle of a solve.
     fn policy_matrix_of_last_evaluation(&mut self, out: &mut [f64]) {
-        if self.by_diagonal.is_none() {
+        if !matches!(self.transitions, Layout::ByDiagonal(_)) {
             self.write_state_major();
         }
         self.policy_matrix(out);
@@ -412,25 +382,19 @@ impl<'m> SoftSolver<'m> {
     pub fn policy(&self) -> &[f64] {
         &self.policy
     }
-    /// Q(s, a) of the last solve, `[S * A]`, -inf on unavailable pairs.
-    pub fn q(&self) -> Vec<f64> {
-        self.state_major(|_, q| q)
-    }
-    /// log pi(a|s) of the last solve, -inf on unavailable pairs.
+    /// log pi(a|s) = Q(s, a) - V(s) of the last solve, `[S * A]`, -inf on unavailable pairs.
     pub fn log_policy(&self) -> Vec<f64> {
-        self.state_major(|s, q| {
-            if q == f64::NEG_INFINITY {
-                q
-            } else {
-                q - self.v[s]
-            }
-        })
-    }
-    /// `f(s, Q(s, a))` as an `[S * A]` table.
-    fn state_major(&self, f: impl Fn(usize, f64) -> f64) -> Vec<f64> {
         let (n, n_a) = (self.mdp.n_states(), self.mdp.n_actions());
         (0..n * n_a)
-            .map(|i| f(i / n_a, self.q_t[(i % n_a) * n + i / n_a]))
+            .map(|i| {
+                let (s, a) = (i / n_a, i % n_a);
+                let q = self.q_t[a * n + s];
+                if q == f64::NEG_INFINITY {
+                    q
+                } else {
+                    q - self.v[s]
+                }
+            })
             .collect()
     }
     pub fn stats(&self) -> SolveStats {
@@ -449,83 +413,66 @@ fn bellman / bellman_with(solver: &mut SoftSolver<'_>) -> f64 {
     solver.stats.bellman_evaluations += 1;
     let mdp = solver.mdp;
     let gamma = mdp.gamma();
-    let (n, n_a) = (mdp.n_states(), mdp.n_actions());
+    let n = mdp.n_states();
     let v: &[f64] = &solver.v[..n];
     let last = n - 1;
-    if let Some(t) = &solver.by_diagonal {
-        // E V(s') = sum_k T(s + o_k | s, a) V(s + o_k): shifted contiguous reads, no gathers.
-        let vp = &mut solver.v_padded;
-        vp.clear();
-        vp.resize(t.front, 0.0);
-        vp.extend_from_slice(v);
-        vp.resize(t.front + n + t.back, 0.0);
-        let ev = &mut solver.expected;
-        for a in 0..n_a {
+    // E V(s') per pair, action-major, by the MDP's layout; then Q from it.
+    let ev = &mut solver.expected;
+    match &solver.transitions {
+        Layout::ByDiagonal(t) => {
+            // sum_k T(s + o_k | s, a) V(s + o_k): shifted contiguous reads.
+            let vp = &mut solver.v_padded;
+            vp.clear();
+            vp.resize(t.front, 0.0);
+            vp.extend_from_slice(v);
+            vp.resize(t.front + n + t.back, 0.0);
             ev.fill(0.0);
-            for &k in &t.used[a] {
-                let o = t.offsets[k];
-                let at = (a * t.offsets.len() + k) * n;
-                let from = (t.front as isize + o) as usize;
-                for ((e, &p), &x) in ev
-                    .iter_mut()
-                    .zip(&t.prob[at..at + n])
-                    .zip(&vp[from..from + n])
-                {
-                    *e += p * x;
+            for (a, ev) in ev.chunks_exact_mut(n).enumerate() {
+                for &k in &t.used[a] {
+                    let at = (a * t.offsets.len() + k) * n;
+                    let from = (t.front as isize + t.offsets[k]) as usize;
+                    for ((e, &p), &x) in ev
+                        .iter_mut()
+                        .zip(&t.prob[at..at + n])
+                        .zip(&vp[from..from + n])
+                    {
+                        *e += p * x;
+                    }
                 }
             }
-            let at = a * n;
-            for (((q, &r), &m), &e) in solver.q_t[at..at + n]
-                .iter_mut()
-                .zip(&solver.reward_t[at..at + n])
-                .zip(&solver.mask_t[at..at + n])
-                .zip(ev.iter())
-            {
-                let x = r + gamma * e;
-                *q = if m > 0.0 { x } else { f64::NEG_INFINITY };
+        }
+        Layout::Single(single) => {
+            // (`min` spares the bounds check; LLVM still gathers one by one)
+            for (e, &next) in ev.iter_mut().zip(single) {
+                *e = v[next.min(last)];
             }
         }
-    } else if let Some(single) = &solver.single_next_t {
-        // Deterministic moves: Q = r + gamma V(next), -inf where unavailable.
-        for (((q, &r), &next), &m) in solver
-            .q_t
-            .iter_mut()
-            .zip(&solver.reward_t)
-            .zip(single)
-            .zip(&solver.mask_t)
-        {
-            let x = r + gamma * v[next.min(last)];
-            *q = if m > 0.0 { x } else { f64::NEG_INFINITY };
-        }
-    } else {
-        // E V(s') entry by entry of each row, in row order, padded entries adding exact zeros.
-        let ell = solver.ell.as_ref().expect("stochastic MDPs have the padded table");
-        let k_max = ell.width;
-        for a in 0..n_a {
-            let ev = &mut solver.expected;
+        Layout::Padded(ell) => {
+            // Entry by entry of each row, in row order, padded entries adding exact zeros.
             ev.fill(0.0);
-            for k in 0..k_max {
-                let at = (a * k_max + k) * n;
-                for ((e, &p), &next) in ev
-                    .iter_mut()
-                    .zip(&ell.prob[at..at + n])
-                    .zip(&ell.next[at..at + n])
-                {
-                    // (`min` proves the index in range: no bounds check, so the gather vectorises)
-                    *e += p * v[next.min(last)];
+            for (a, ev) in ev.chunks_exact_mut(n).enumerate() {
+                for k in 0..ell.width {
+                    let at = (a * ell.width + k) * n;
+                    for ((e, &p), &next) in ev
+                        .iter_mut()
+                        .zip(&ell.prob[at..at + n])
+                        .zip(&ell.next[at..at + n])
+                    {
+                        *e += p * v[next.min(last)];
+                    }
                 }
             }
-            let at = a * n;
-            for (((q, &r), &m), &e) in solver.q_t[at..at + n]
-                .iter_mut()
-                .zip(&solver.reward_t[at..at + n])
-                .zip(&solver.mask_t[at..at + n])
-                .zip(ev.iter())
-            {
-                let x = r + gamma * e;
-                *q = if m > 0.0 { x } else { f64::NEG_INFINITY };
-            }
         }
+    }
+    for (((q, &r), &m), &e) in solver
+        .q_t
+        .iter_mut()
+        .zip(&solver.reward_t)
+        .zip(&solver.mask_t)
+        .zip(ev.iter())
+    {
+        let x = r + gamma * e;
+        *q = if m > 0.0 { x } else { f64::NEG_INFINITY };
     }
     let best = &mut solver.best;
     best.copy_from_slice(&solver.q_t[..n]);
@@ -584,6 +531,30 @@ fn max_abs_difference(a: &[f64], b: &[f64]) -> f64 {
         lanes[0] = lanes[0].max((x - y).abs());
     }
     lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]))
+}
+
+/// How the Bellman evaluation reads the transitions, chosen once per MDP.
+#[derive(Debug, Clone)]
+enum Layout {
+    /// P_pi's pattern lies on few diagonals (the gridworlds, with or without random moves).
+    ByDiagonal(DiagonalTransitions),
+    /// Otherwise, when every available pair moves to one state with certainty: that state per
+    /// pair (0 where unavailable), `[A * S]`.
+    Single(Vec<usize>),
+    /// Otherwise the rows padded to the longest.
+    Padded(Ell),
+}
+
+impl Layout {
+    fn of(mdp: &Mdp) -> Layout {
+        if let Some(t) = DiagonalTransitions::new(mdp) {
+            Layout::ByDiagonal(t)
+        } else if let Some(single) = deterministic_next(mdp) {
+            Layout::Single(single)
+        } else {
+            Layout::Padded(Ell::new(mdp))
+        }
+    }
 }
 
 /// The transitions by diagonal of P_pi's pattern, action-major: T(s + o_k | s, a) at

@@ -442,6 +442,13 @@ impl Mdp {
     }
     /// Reward table r(s, a) = <w, phi(s, a)>, flattened `[S * A]`.
     pub fn reward(&self, w: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.n_states * self.n_actions];
+        self.for_each_reward(w, |s, a, r| out[s * self.n_actions + a] = r);
+        out
+    }
+    /// r(s, a) = <w, phi(s, a)> handed to `f(s, a, r)` for every pair (0 on unavailable
+    /// pairs), with one dot product per state when the features depend on the state only.
+    pub fn for_each_reward(&self, w: &[f64], mut f: impl FnMut(usize, usize, f64)) {
         assert_eq!(
             w.len(),
             self.n_features(),
@@ -451,20 +458,21 @@ impl Mdp {
         let dot = |phi: &[f64]| -> f64 { phi.iter().zip(w).map(|(x, y)| x * y).sum() };
         if let Some(phi) = &self.state_features {
             let flat = phi.as_slice().expect("state features are standard layout");
-            let mut out = Vec::with_capacity(self.n_states * self.n_actions);
             for (s, row) in flat.chunks_exact(d).enumerate() {
                 let r = dot(row);
                 for a in 0..self.n_actions {
-                    out.push(if self.is_available(s, a) { r } else { 0.0 });
+                    f(s, a, if self.is_available(s, a) { r } else { 0.0 });
                 }
             }
-            return out;
+            return;
         }
         let flat = self
             .features
             .as_slice()
             .expect("features are standard layout");
-        flat.chunks_exact(d).map(dot).collect()
+        for (i, row) in flat.chunks_exact(d).enumerate() {
+            f(i / self.n_actions, i % self.n_actions, dot(row));
+        }
     }
     /// The same MDP with another start distribution.
     pub fn with_start(&self, start: Vec<f64>) -> Result<Mdp, MdpError> {
