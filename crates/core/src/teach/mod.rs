@@ -1,0 +1,233 @@
+//! Teaching and self-paced learning: who chooses the next demonstrations, and the training loop
+//! that feeds them to the online MaxEnt learner.
+//!
+//! - Teachers (CIRL, the teacher's side) order the fixed pool once, without looking at the
+//!   learner: random (a fresh order per seed), R-CIRL (by reward <w*, mu_xi>, highest first),
+//!   P-CIRL (by probability prod_t pi_w*(a_t|s_t), highest first) and their reversals, the
+//!   anticurricula. One demonstration per step; each is given once.
+//! - An omniscient teacher, as a reference upper bound, does what the paper's Section 4 says a
+//!   teacher who sees the learner would do: at each step it gives the demonstration minimising
+//!   ||w_{t+1} - w*||^2 given the learner's current w_t.
+//! - SPIRL (the learner's side, Algorithm 3) takes at step t every remaining demonstration whose
+//!   loss -sum_t gamma^t log pi_wt(a_t|s_t) is at most lambda, steps on their mean and removes
+//!   them; when none qualifies, lambda grows by its update step until one does. lambda starts
+//!   at 0, so the first step takes the easiest demonstrations, within one update step.
+//! - The batch baseline steps on the whole pool every step, for as many steps as the pool has
+//!   demonstrations.
+//!
+//! Pure: uses `mdp` and `irl`; must not import `experiment`, `io` or `cli`.
+
+pub mod task;
+pub mod train;
+
+pub use task::Task;
+pub use train::{FeatureEstimate, History, LearnerStart, TrainConfig, train};
+
+use rand::Rng;
+use rand::seq::SliceRandom;
+
+/// A teacher's fixed ordering rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Teacher {
+    Random,
+    /// R-CIRL: highest <w*, mu_xi> first.
+    Reward,
+    /// P-CIRL: highest log-probability under pi_w* first.
+    Probability,
+    AntiReward,
+    AntiProbability,
+}
+
+/// A training strategy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Strategy {
+    Teacher(Teacher),
+    /// Greedy teacher that sees w_t (reference upper bound).
+    Omniscient,
+    /// SPIRL with the given lambda update step.
+    SelfPaced {
+        lambda_step: f64,
+    },
+    /// Full-batch learner.
+    Batch,
+}
+
+/// Why a strategy name or parameter is unusable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TeachError {
+    #[error(
+        "unknown strategy {name:?}; expected one of random, r-cirl, p-cirl, anti-r, anti-p, omniscient, \
+         batch, spirl-<lambda step> (e.g. spirl-0.01)"
+    )]
+    UnknownStrategy { name: String },
+    #[error("SPIRL lambda step must be a finite number > 0, got {value} in {name:?}")]
+    LambdaStep { name: String, value: f64 },
+}
+
+impl Strategy {
+    /// Parse `random`, `r-cirl`, `p-cirl`, `anti-r`, `anti-p`, `omniscient`, `batch`, `spirl-<step>`.
+    pub fn parse(name: &str) -> Result<Strategy, TeachError> {
+        let s = match name {
+            "random" => Strategy::Teacher(Teacher::Random),
+            "r-cirl" => Strategy::Teacher(Teacher::Reward),
+            "p-cirl" => Strategy::Teacher(Teacher::Probability),
+            "anti-r" => Strategy::Teacher(Teacher::AntiReward),
+            "anti-p" => Strategy::Teacher(Teacher::AntiProbability),
+            "omniscient" => Strategy::Omniscient,
+            "batch" => Strategy::Batch,
+            _ => {
+                let Some(step) = name.strip_prefix("spirl-") else {
+                    return Err(TeachError::UnknownStrategy {
+                        name: name.to_string(),
+                    });
+                };
+                let value: f64 = step.parse().map_err(|_| TeachError::UnknownStrategy {
+                    name: name.to_string(),
+                })?;
+                if !(value.is_finite() && value > 0.0) {
+                    return Err(TeachError::LambdaStep {
+                        name: name.to_string(),
+                        value,
+                    });
+                }
+                Strategy::SelfPaced { lambda_step: value }
+            }
+        };
+        Ok(s)
+    }
+
+    /// The canonical name (inverse of [`Strategy::parse`]).
+    pub fn name(&self) -> String {
+        match self {
+            Strategy::Teacher(Teacher::Random) => "random".into(),
+            Strategy::Teacher(Teacher::Reward) => "r-cirl".into(),
+            Strategy::Teacher(Teacher::Probability) => "p-cirl".into(),
+            Strategy::Teacher(Teacher::AntiReward) => "anti-r".into(),
+            Strategy::Teacher(Teacher::AntiProbability) => "anti-p".into(),
+            Strategy::Omniscient => "omniscient".into(),
+            Strategy::Batch => "batch".into(),
+            Strategy::SelfPaced { lambda_step } => format!("spirl-{lambda_step}"),
+        }
+    }
+
+    /// The baseline a strategy is compared against: the random teacher for teachers, the batch
+    /// learner for the learner's strategies.
+    pub fn baseline(&self) -> Strategy {
+        match self {
+            Strategy::Teacher(_) | Strategy::Omniscient => Strategy::Teacher(Teacher::Random),
+            Strategy::SelfPaced { .. } | Strategy::Batch => Strategy::Batch,
+        }
+    }
+}
+
+/// Relative difference below which two teacher scores are a tie.
+pub const TIE_TOLERANCE: f64 = 1e-9;
+
+impl Teacher {
+    /// The order in which the pool is given (indices into `task.demos`). Ties keep pool order;
+    /// scores within [`TIE_TOLERANCE`] (relative) of the first of a run count as tied, so that
+    /// round-off in the scores (P-CIRL's come from a soft value iteration) cannot reorder
+    /// demonstrations whose scores are equal in exact arithmetic.
+    pub fn order(self, task: &Task, rng: &mut impl rand::Rng) -> Vec<usize> {
+        let mut idx: Vec<usize> = (0..task.n_demos()).collect();
+        let by = |key: &[f64], idx: &mut Vec<usize>| {
+            idx.sort_by(|&a, &b| key[b].total_cmp(&key[a]).then(a.cmp(&b)));
+            let mut first = 0;
+            while first < idx.len() {
+                let top = key[idx[first]];
+                let tol = TIE_TOLERANCE * (1.0 + top.abs());
+                let end = (first..idx.len())
+                    .find(|&i| top - key[idx[i]] > tol)
+                    .unwrap_or(idx.len());
+                idx[first..end].sort_unstable();
+                first = end;
+            }
+        };
+        match self {
+            Teacher::Random => idx.shuffle(rng),
+            Teacher::Reward => by(&task.demo_reward, &mut idx),
+            Teacher::Probability => by(&task.demo_log_prob, &mut idx),
+            Teacher::AntiReward => {
+                by(&task.demo_reward, &mut idx);
+                idx.reverse();
+            }
+            Teacher::AntiProbability => {
+                by(&task.demo_log_prob, &mut idx);
+                idx.reverse();
+            }
+        }
+        idx
+    }
+}
+
+/// The SPIRL loss -sum_t gamma^t log pi(a_t|s_t) of one demonstration, from `log_pi[s * A + a]`.
+pub fn self_paced_loss(
+    demo: &crate::mdp::Trajectory,
+    log_pi: &[f64],
+    n_actions: usize,
+    gamma: f64,
+) -> f64 {
+    let mut g = 1.0;
+    let mut loss = 0.0;
+    for &(s, a) in &demo.steps {
+        loss -= g * log_pi[s * n_actions + a];
+        g *= gamma;
+    }
+    loss
+}
+
+/// lambda after growing by whole update steps until `min_loss <= lambda`.
+pub fn grow_lambda(lambda: f64, step: f64, min_loss: f64) -> f64 {
+    if min_loss <= lambda {
+        return lambda;
+    }
+    let k = ((min_loss - lambda) / step).ceil().max(1.0);
+    let mut grown = lambda + k * step;
+    while grown < min_loss {
+        grown += step;
+    }
+    grown
+}
+
+/// w0 of seed index `i`: uniform in [-1, 1]^d from the stream "w0".
+pub fn initial_weights(seed: u64, i: usize, d: usize) -> Vec<f64> {
+    let mut rng = crate::seed::stream(seed, "w0", i as u64);
+    (0..d).map(|_| rng.gen_range(-1.0..1.0)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_bad_names_fail() {
+        for n in [
+            "random",
+            "r-cirl",
+            "p-cirl",
+            "anti-r",
+            "anti-p",
+            "omniscient",
+            "batch",
+            "spirl-0.01",
+            "spirl-1",
+        ] {
+            assert_eq!(Strategy::parse(n).unwrap().name(), n);
+        }
+        assert!(matches!(
+            Strategy::parse("spirl--0.1"),
+            Err(TeachError::LambdaStep { .. })
+        ));
+        assert!(matches!(
+            Strategy::parse("greedy"),
+            Err(TeachError::UnknownStrategy { .. })
+        ));
+    }
+
+    #[test]
+    fn lambda_grows_in_whole_steps() {
+        assert_eq!(grow_lambda(0.5, 0.1, 0.3), 0.5);
+        let l = grow_lambda(0.0, 0.01, 2.5);
+        assert!((2.5..2.5 + 0.01 + 1e-12).contains(&l));
+    }
+}

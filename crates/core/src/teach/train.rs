@@ -1,0 +1,355 @@
+//! The training loop: a strategy chooses minibatches, the online MaxEnt learner steps on them,
+//! and both error metrics are measured after every step. Returns the whole history.
+//!
+//! [`train`] dispatches to one function per strategy, each a loop of Algorithm 1 (solve for
+//! pi_wt, choose Xi_t, step): a teacher's fixed order (`train_in_order`), the omniscient
+//! teacher (`train_omniscient`), SPIRL's Algorithm 3 (`train_self_paced`) and the batch
+//! baseline (`train_batch`). What they share, the learner's solve, its step and the
+//! measurements, is `OnlineRun`.
+
+use rand::Rng;
+
+use super::{Strategy, Task, Teacher, grow_lambda, self_paced_loss};
+use crate::irl::metrics::{feature_error, reward_error};
+use crate::irl::occupancy::{
+    Horizon, feature_expectation_mc, features_from_each_start, features_from_visitation,
+    visitation_finite,
+};
+use crate::irl::{IrlError, LearningRate, MaxEntLearner, SoftVi};
+
+/// How the learner computes its own feature expectation mu_pi_wt.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FeatureEstimate {
+    /// Exact, by occupancy propagation.
+    #[default]
+    Exact,
+    /// Mean of `rollouts` sampled trajectories from the minibatch's starts.
+    MonteCarlo { rollouts: usize },
+}
+
+/// Which start distribution the learner's own mu_pi_wt is taken from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LearnerStart {
+    /// The minibatch's own start states: the step is the minibatch log-likelihood's gradient.
+    #[default]
+    Minibatch,
+    /// The MDP's start distribution P0 (all demonstrations' starts), as in a literal reading
+    /// of Algorithm 1 and the derivation of the teacher's objective in Section 4.
+    Global,
+}
+
+/// Everything that happened in one training run.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct History {
+    /// ||mu_pi_w - mu_pi*||_2 at w_0, w_1, ..., w_T.
+    pub feature_error: Vec<f64>,
+    /// <w*, mu_pi* - mu_pi_w> at w_0, ..., w_T.
+    pub reward_error: Vec<f64>,
+    /// Demonstrations stepped on at each step (the batch learner's are all of them, not listed).
+    pub taken: Vec<Vec<usize>>,
+    /// SPIRL's lambda at each step (empty for other strategies).
+    pub lambda: Vec<f64>,
+    /// w_0, w_1, ..., w_T, when asked for (`keep_weights`).
+    pub weights: Vec<Vec<f64>>,
+    /// w_T.
+    pub final_weights: Vec<f64>,
+    /// Soft value iteration work of the whole run.
+    pub solver_work: crate::irl::soft_vi::SolveStats,
+}
+
+/// Learner and measurement settings of a training run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrainConfig {
+    pub soft_vi: SoftVi,
+    pub estimate: FeatureEstimate,
+    pub rate: LearningRate,
+    pub learner_start: LearnerStart,
+    /// Keep w_t of every step in the history.
+    pub keep_weights: bool,
+}
+
+/// Train from `w0` with `strategy`. `order_rng` shuffles the random teacher's order,
+/// `rollout_rng` drives Monte-Carlo feature expectations.
+pub fn train(
+    task: &Task,
+    strategy: Strategy,
+    w0: Vec<f64>,
+    config: &TrainConfig,
+    order_rng: &mut impl Rng,
+    rollout_rng: &mut impl Rng,
+) -> Result<History, IrlError> {
+    match strategy {
+        Strategy::Teacher(teacher) => {
+            train_in_order(task, teacher, w0, config, order_rng, rollout_rng)
+        }
+        Strategy::Omniscient => train_omniscient(task, w0, config, rollout_rng),
+        Strategy::SelfPaced { lambda_step } => {
+            train_self_paced(task, lambda_step, w0, config, rollout_rng)
+        }
+        Strategy::Batch => train_batch(task, w0, config, rollout_rng),
+    }
+}
+
+/// Algorithm 1 (Online MaxEnt IRL) with a teacher's curriculum: the teacher orders the pool
+/// once (random, R-CIRL, P-CIRL of Section 4.1, or their reversals), then gives one
+/// demonstration per step, each once.
+fn train_in_order(
+    task: &Task,
+    teacher: Teacher,
+    w0: Vec<f64>,
+    config: &TrainConfig,
+    order_rng: &mut impl Rng,
+    rollout_rng: &mut impl Rng,
+) -> Result<History, IrlError> {
+    let mut run = OnlineRun::start(task, w0, config)?;
+    let order = teacher.order(task, order_rng);
+    for i in order {
+        run.solve()?;
+        run.step(&[i], rollout_rng)?;
+        run.history.taken.push(vec![i]);
+    }
+    run.finish()
+}
+
+/// Algorithm 1 with the omniscient teacher of Section 4 ("Theoretical Insights"): at each
+/// step the greedy teacher, who sees w_t, gives the remaining demonstration that minimises
+/// ||w_{t+1} - w*||^2 (see [`OnlineRun::omniscient_choice`]). A reference upper bound.
+fn train_omniscient(
+    task: &Task,
+    w0: Vec<f64>,
+    config: &TrainConfig,
+    rollout_rng: &mut impl Rng,
+) -> Result<History, IrlError> {
+    let mut run = OnlineRun::start(task, w0, config)?;
+    let mut remaining: Vec<usize> = (0..task.n_demos()).collect();
+    for _ in 0..task.n_demos() {
+        run.solve()?;
+        let i = remaining.remove(run.omniscient_choice(&remaining));
+        run.step(&[i], rollout_rng)?;
+        run.history.taken.push(vec![i]);
+    }
+    run.finish()
+}
+
+/// Algorithm 3 (SPIRL): at step t, with pi_wt from soft value iteration, take every remaining
+/// demonstration whose loss -sum_t gamma^t log pi_wt(a_t|s_t) is at most lambda, step on their
+/// mean and remove them. lambda starts at 0 and, when no demonstration qualifies ("lambda is
+/// too small"), grows by whole multiples of `lambda_step` until one does.
+fn train_self_paced(
+    task: &Task,
+    lambda_step: f64,
+    w0: Vec<f64>,
+    config: &TrainConfig,
+    rollout_rng: &mut impl Rng,
+) -> Result<History, IrlError> {
+    let mdp = &task.mdp;
+    let (n_a, gamma) = (mdp.n_actions(), mdp.gamma());
+    let mut run = OnlineRun::start(task, w0, config)?;
+    let mut remaining: Vec<usize> = (0..task.n_demos()).collect();
+    let mut lambda = 0.0;
+    while !remaining.is_empty() {
+        run.solve()?;
+        let log_pi = run.learner.solver().log_policy();
+        let losses: Vec<f64> = remaining
+            .iter()
+            .map(|&i| self_paced_loss(&task.demos[i], &log_pi, n_a, gamma))
+            .collect();
+        let min = losses.iter().copied().fold(f64::INFINITY, f64::min);
+        lambda = grow_lambda(lambda, lambda_step, min);
+        let mut taken = Vec::new();
+        let mut kept = Vec::new();
+        for (&i, &l) in remaining.iter().zip(&losses) {
+            if l <= lambda {
+                taken.push(i)
+            } else {
+                kept.push(i)
+            }
+        }
+        remaining = kept;
+        run.history.lambda.push(lambda);
+        run.step(&taken, rollout_rng)?;
+        run.history.taken.push(taken);
+    }
+    run.finish()
+}
+
+/// The batch baseline: Algorithm 1 with Xi_t = the whole pool at every step, for as many steps
+/// as the pool has demonstrations (the history lists no minibatches).
+fn train_batch(
+    task: &Task,
+    w0: Vec<f64>,
+    config: &TrainConfig,
+    rollout_rng: &mut impl Rng,
+) -> Result<History, IrlError> {
+    let mut run = OnlineRun::start(task, w0, config)?;
+    let all: Vec<usize> = (0..task.n_demos()).collect();
+    for _ in 0..task.n_demos() {
+        run.solve()?;
+        run.step(&all, rollout_rng)?;
+        run.history.taken.push(Vec::new());
+    }
+    run.finish()
+}
+
+/// The online MaxEnt learner of Algorithm 1 in a training run, with what every strategy
+/// shares: pi_wt and P_pi_wt of the last solve, and the history measured so far.
+struct OnlineRun<'t> {
+    task: &'t Task,
+    config: &'t TrainConfig,
+    learner: MaxEntLearner<'t>,
+    /// pi_wt, `[S * A]`, of the last [`OnlineRun::solve`].
+    policy: Vec<f64>,
+    /// P_pi_wt on the MDP's policy pattern, of the last [`OnlineRun::solve`].
+    p_values: Vec<f64>,
+    history: History,
+}
+
+impl<'t> OnlineRun<'t> {
+    /// Initialise w_0.
+    fn start(task: &'t Task, w0: Vec<f64>, config: &'t TrainConfig) -> Result<Self, IrlError> {
+        let mdp = &task.mdp;
+        let mut history = History::default();
+        if config.keep_weights {
+            history.weights.push(w0.clone());
+        }
+        let learner = MaxEntLearner::new(mdp, w0, config.soft_vi, config.rate)?;
+        Ok(OnlineRun {
+            task,
+            config,
+            learner,
+            policy: Vec::new(),
+            p_values: vec![0.0; mdp.policy_pattern().1.len()],
+            history,
+        })
+    }
+
+    /// Compute pi_wt via soft value iteration (warm-started), and P_pi_wt.
+    fn solve(&mut self) -> Result<(), IrlError> {
+        let solver = self.learner.solve()?;
+        self.policy = solver.policy().to_vec();
+        solver.policy_matrix(&mut self.p_values);
+        Ok(())
+    }
+
+    /// Measure both errors at w_t, then take the step w_{t+1} = w_t + eta_t (mu_Xi_t - mu_pi_wt)
+    /// on the minibatch `batch` (indices into the pool), with mu_pi_wt from the minibatch's
+    /// starts or from P0 (`TrainConfig::learner_start`), exact or by Monte-Carlo. Needs a
+    /// [`OnlineRun::solve`] at w_t first.
+    fn step(&mut self, batch: &[usize], rollout_rng: &mut impl Rng) -> Result<(), IrlError> {
+        let (task, config) = (self.task, self.config);
+        let mdp = &task.mdp;
+        let batch_start = learner_start_distribution(task, batch, config.learner_start);
+        let same_start = batch_start.as_slice() == mdp.start();
+        let exact = config.estimate == FeatureEstimate::Exact;
+        let starts: Vec<&[f64]> = if exact && !same_start {
+            vec![mdp.start(), &batch_start]
+        } else {
+            vec![mdp.start()]
+        };
+        let visits = visitation_finite(mdp, &self.p_values, &starts, task.horizon);
+        let mu_all = features_from_visitation(mdp, &self.policy, &visits[0]);
+        record_errors(&mut self.history, task, &mu_all);
+        let mu_learner = match config.estimate {
+            FeatureEstimate::Exact if same_start => mu_all,
+            FeatureEstimate::Exact => features_from_visitation(mdp, &self.policy, &visits[1]),
+            FeatureEstimate::MonteCarlo { rollouts } => feature_expectation_mc(
+                mdp,
+                &self.policy,
+                &batch_start,
+                Horizon::Finite(task.horizon),
+                rollouts,
+                rollout_rng,
+            ),
+        };
+        let mu_demos = minibatch_features(task, batch);
+        self.learner.step(&mu_demos, &mu_learner)?;
+        if config.keep_weights {
+            self.history.weights.push(self.learner.weights().to_vec());
+        }
+        Ok(())
+    }
+
+    /// The omniscient teacher's choice at w_t: the position in `remaining` of the
+    /// demonstration xi minimising ||w_t + eta_t (mu_xi - mu_pi_wt) - w*||^2, with mu_pi_wt
+    /// from xi's own start (or from P0 under [`LearnerStart::Global`]); the first of equals.
+    /// Needs a [`OnlineRun::solve`] at w_t first.
+    fn omniscient_choice(&self, remaining: &[usize]) -> usize {
+        let (task, config) = (self.task, self.config);
+        let mdp = &task.mdp;
+        let h = task.horizon;
+        let each = features_from_each_start(mdp, &self.policy, &self.p_values, h);
+        let d = mdp.n_features();
+        let global = (config.learner_start == LearnerStart::Global).then(|| {
+            let visits = visitation_finite(mdp, &self.p_values, &[mdp.start()], h);
+            features_from_visitation(mdp, &self.policy, &visits[0])
+        });
+        let eta = config.rate.eta(self.learner.steps() + 1);
+        let w = self.learner.weights();
+        let score = |i: usize| -> f64 {
+            let s0 = task.demos[i]
+                .start_state()
+                .expect("demonstrations are not empty");
+            let m = global.as_deref().unwrap_or(&each[s0 * d..(s0 + 1) * d]);
+            (0..d)
+                .map(|k| {
+                    let x = w[k] + eta * (task.demo_features[i][k] - m[k]) - task.true_weights[k];
+                    x * x
+                })
+                .sum()
+        };
+        let (pos, _) = remaining.iter().map(|&i| score(i)).enumerate().fold(
+            (0, f64::INFINITY),
+            |best, (p, v)| if v < best.1 { (p, v) } else { best },
+        );
+        pos
+    }
+
+    /// Solve at w_T, measure both errors there, and close the history.
+    fn finish(mut self) -> Result<History, IrlError> {
+        self.solve()?;
+        let mdp = &self.task.mdp;
+        let visits = visitation_finite(mdp, &self.p_values, &[mdp.start()], self.task.horizon);
+        let mu = features_from_visitation(mdp, &self.policy, &visits[0]);
+        record_errors(&mut self.history, self.task, &mu);
+        self.history.final_weights = self.learner.weights().to_vec();
+        self.history.solver_work = self.learner.solver().totals();
+        Ok(self.history)
+    }
+}
+
+/// The start distribution of the learner's own mu_pi_wt for a minibatch: the demonstrations'
+/// start states, each with weight 1 / |batch|, or P0 under [`LearnerStart::Global`].
+fn learner_start_distribution(task: &Task, batch: &[usize], start: LearnerStart) -> Vec<f64> {
+    let mdp = &task.mdp;
+    let mut batch_start = vec![0.0; mdp.n_states()];
+    for &i in batch {
+        let s0 = task.demos[i]
+            .start_state()
+            .expect("demonstrations are not empty");
+        batch_start[s0] += 1.0 / batch.len() as f64;
+    }
+    if start == LearnerStart::Global {
+        batch_start.copy_from_slice(mdp.start());
+    }
+    batch_start
+}
+
+/// mu_Xi_t: the mean of the minibatch's mu_xi.
+fn minibatch_features(task: &Task, batch: &[usize]) -> Vec<f64> {
+    let mut mu_demos = vec![0.0; task.mdp.n_features()];
+    for &i in batch {
+        for (m, x) in mu_demos.iter_mut().zip(&task.demo_features[i]) {
+            *m += x / batch.len() as f64;
+        }
+    }
+    mu_demos
+}
+
+fn record_errors(history: &mut History, task: &Task, mu: &[f64]) {
+    history
+        .feature_error
+        .push(feature_error(mu, &task.expert_features));
+    history
+        .reward_error
+        .push(reward_error(&task.true_weights, &task.expert_features, mu));
+}

@@ -1,0 +1,9 @@
+//! Integration tests of the core, one binary with a module per topic.
+
+// Tests may unwrap: a failure is the test failing.
+#![allow(clippy::unwrap_used)]
+
+mod common;
+mod irl;
+mod mdp;
+mod teach;

@@ -1,0 +1,193 @@
+//! `ilirl simulate`: the scripted demonstrator and the free-recording phase in the simulator.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+
+use crate::robotics::recordings;
+use anyhow::Context;
+use ilirl_sim::SceneParams;
+use ilirl_sim::demo::{DemoParams, EpisodeKind, record_session_with};
+
+/// Simulate the robot experiment's recordings: exploration episodes (spoon horizontal, no
+/// task) and scripted demonstrations that carry the ball around the obstacle and tip it into
+/// the cup. Prints the outcome counts.
+///
+/// Example: ilirl simulate --demos 33 --seed 0 --out recordings/panda_demos.mcap
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Number of demonstrations.
+    #[arg(long, default_value_t = 33)]
+    demos: usize,
+    /// Number of exploration episodes (the free-recording phase).
+    #[arg(long, default_value_t = 12)]
+    explorations: usize,
+    /// Run seed: decides every start pose, route and exploration path.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Where to write the MCAP recording (ROS 2 profile).
+    #[arg(long, default_value = "recordings/panda_demos.mcap")]
+    out: PathBuf,
+    /// The robot's URDF (default: the embedded urdf/panda_spoon.urdf); it must describe the
+    /// Panda chain panda_link0..panda_link8 with panda_joint1..7 and the spoon_bowl_center frame.
+    #[arg(long)]
+    urdf: Option<PathBuf>,
+    /// Also write the outcome counts as JSON.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+    /// Also write a Rerun recording of the session (robot from the URDF, ball, scene).
+    #[arg(long)]
+    rrd: Option<PathBuf>,
+}
+
+impl SimulateArgs {
+    pub fn run(self) -> anyhow::Result<()> {
+        let params = DemoParams {
+            demos: self.demos,
+            explorations: self.explorations,
+            ..DemoParams::default()
+        };
+        let scene = SceneParams::default();
+        let start = Instant::now();
+        let urdf = match &self.urdf {
+            Some(path) => std::fs::read_to_string(path)
+                .with_context(|| format!("reading URDF file {}", path.display()))?,
+            None => ilirl_robot::PANDA_SPOON_URDF.to_string(),
+        };
+        let session = super::with_threads(self.threads, || {
+            record_session_with(&urdf, &scene, &params, self.seed)
+        })?
+        .with_context(|| match &self.urdf {
+            Some(path) => format!("URDF file {}", path.display()),
+            None => "the embedded URDF".to_string(),
+        })?;
+        let wall = start.elapsed().as_secs_f64();
+        let c = session.counts();
+        let simulated: f64 = session
+            .episodes
+            .iter()
+            .map(|e| e.samples.last().map_or(0.0, |s| s.t_secs))
+            .sum();
+        outln!(
+            "simulated {} explorations and {} demonstrations: {:.0} s of robot time in {:.1} s \
+             ({} samples)",
+            c.explorations,
+            c.demonstrations,
+            simulated,
+            wall,
+            c.samples
+        )?;
+        outln!(
+            "ball in cup: {}/{} demonstrations; dropped in transit: {}; out of joint limits: {}; \
+             transit tilt >= 10 deg: {} (largest {:.2} deg); smallest planned clearance {:.3} m; \
+             largest tracking error {:.4} rad; plans redone because the arm could not follow: {}",
+            c.in_cup,
+            c.demonstrations,
+            c.dropped_in_transit,
+            c.out_of_limits,
+            c.tilted_over_10_deg,
+            c.max_transit_tilt_deg,
+            c.min_clearance_m,
+            c.max_tracking_error_rad,
+            c.replans
+        )?;
+        for e in session.demonstrations() {
+            if !e.ball_in_cup || e.dropped_in_transit {
+                let last = e.samples.last().map(|s| s.ball.translation.vector);
+                outln!(
+                    "  demonstration {} ({}): in cup {}, dropped {}, ball at {:?}",
+                    e.id,
+                    e.route.map_or("-", |r| r.as_str()),
+                    e.ball_in_cup,
+                    e.dropped_in_transit,
+                    last.map(|p| [p.x, p.y, p.z])
+                )?;
+            }
+        }
+        for e in session
+            .episodes
+            .iter()
+            .filter(|e| e.kind == EpisodeKind::Exploration)
+        {
+            if e.dropped_in_transit {
+                outln!("  exploration {} dropped the ball", e.id)?;
+            }
+        }
+        if let Some(path) = &self.summary {
+            let routes = |r: &str| {
+                session
+                    .demonstrations()
+                    .filter(|e| e.route.map(|x| x.as_str()) == Some(r))
+                    .count()
+            };
+            let json = serde_json::json!({
+                "seed": self.seed,
+                "demonstrations": c.demonstrations,
+                "explorations": c.explorations,
+                "ball_in_cup": c.in_cup,
+                "dropped_in_transit": c.dropped_in_transit,
+                "out_of_joint_limits": c.out_of_limits,
+                "transit_tilt_over_10_deg": c.tilted_over_10_deg,
+                "max_transit_tilt_deg": c.max_transit_tilt_deg,
+                "min_planned_clearance_m": c.min_clearance_m,
+                "max_tracking_error_rad": c.max_tracking_error_rad,
+                "replans": c.replans,
+                "samples": c.samples,
+                "simulated_secs": simulated,
+                "routes": {
+                    "over": routes("over"),
+                    "near-side": routes("near-side"),
+                    "far-side": routes("far-side"),
+                },
+            });
+            ilirl_io::atomic::write_bytes(path, serde_json::to_string_pretty(&json)?.as_bytes())?;
+        }
+        let t = Instant::now();
+        recordings::write_mcap(&self.out, &session, self.seed)?;
+        outln!(
+            "wrote {} ({} bytes) in {:.1} s",
+            self.out.display(),
+            std::fs::metadata(&self.out).map_or(0, |m| m.len()),
+            t.elapsed().as_secs_f64()
+        )?;
+        if let Some(path) = &self.rrd {
+            let t = Instant::now();
+            recordings::write_rrd(
+                path,
+                &urdf,
+                &session,
+                &scene,
+                self.seed,
+                &self.command_line(),
+            )?;
+            outln!(
+                "wrote {} in {:.1} s; open it with: rerun {}",
+                path.display(),
+                t.elapsed().as_secs_f64(),
+                path.display()
+            )?;
+        }
+        Ok(())
+    }
+
+    fn command_line(&self) -> String {
+        let mut c = format!(
+            "ilirl simulate --demos {} --explorations {} --seed {} --out {}",
+            self.demos,
+            self.explorations,
+            self.seed,
+            self.out.display()
+        );
+        if let Some(p) = &self.summary {
+            c.push_str(&format!(" --summary {}", p.display()));
+        }
+        if let Some(p) = &self.rrd {
+            c.push_str(&format!(" --rrd {}", p.display()));
+        }
+        c
+    }
+}

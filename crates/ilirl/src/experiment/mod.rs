@@ -1,0 +1,11 @@
+//! Experiment pipelines: validated configuration in, results out. Runs learner seeds in
+//! parallel (rayon), each with its own random streams, gathered in seed order so that results
+//! are bit-identical at any thread count.
+
+pub mod paper;
+pub mod recording;
+pub mod run;
+pub mod summary;
+
+pub use ilirl_core::env::EnvName;
+pub use run::{Experiment, ExperimentParams, ExperimentResult, run, run_on_task};

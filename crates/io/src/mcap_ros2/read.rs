@@ -1,0 +1,385 @@
+//! Reading a recording, ours or a user's ROS 2 one: scan the records, pick the joint-state
+//! topic, decode the CDR messages, match joints by name.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use mcap::records::{self, Record};
+
+use super::msgs::{self, JointState, PoseStamped};
+use super::write::check_joint_names;
+use super::{
+    BALL_POSE_TOPIC, EPISODE_METADATA_PREFIX, EpisodeKind, EpisodeMeta, JOINT_STATE_SCHEMA,
+    JOINT_STATE_TOPIC, JointRecording, JointSample, MESSAGE_ENCODING, McapError, McapReadError,
+    POSE_STAMPED_SCHEMA, PoseSample,
+};
+
+struct ChannelInfo {
+    topic: String,
+    schema_name: String,
+    message_encoding: String,
+}
+
+struct RawMessage {
+    channel_id: u16,
+    log_time: u64,
+    data: Vec<u8>,
+}
+
+#[derive(Default)]
+struct Contents {
+    schemas: BTreeMap<u16, String>,
+    channels: BTreeMap<u16, ChannelInfo>,
+    messages: Vec<RawMessage>,
+    metadata: Vec<records::Metadata>,
+}
+
+/// Read every record, decompressing chunks and checking chunk, data and summary CRCs.
+fn scan(bytes: &[u8]) -> Result<Contents, McapError> {
+    use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    let corrupt = |cause| McapError::Corrupt { cause };
+    // Limit on one record's length, so a corrupt length cannot ask for a huge allocation;
+    // records inside compressed chunks may legitimately exceed the file size.
+    let limit = bytes.len().max(256 << 20);
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_validate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_record_length_limit(limit),
+    );
+    let mut rest = bytes;
+    let mut contents = Contents::default();
+    while let Some(event) = reader.next_event() {
+        match event.map_err(corrupt)? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = need.min(rest.len());
+                reader.insert(n).copy_from_slice(&rest[..n]);
+                reader.notify_read(n);
+                rest = &rest[n..];
+            }
+            LinearReadEvent::Record { data, opcode } => {
+                match mcap::parse_record(opcode, data).map_err(corrupt)? {
+                    Record::Schema { header, .. } => {
+                        contents.schemas.entry(header.id).or_insert(header.name);
+                    }
+                    Record::Channel(ch) => {
+                        let schema_name = contents
+                            .schemas
+                            .get(&ch.schema_id)
+                            .cloned()
+                            .unwrap_or_default();
+                        contents.channels.entry(ch.id).or_insert(ChannelInfo {
+                            topic: ch.topic,
+                            schema_name,
+                            message_encoding: ch.message_encoding,
+                        });
+                    }
+                    Record::Message { header, data } => {
+                        contents.messages.push(RawMessage {
+                            channel_id: header.channel_id,
+                            log_time: header.log_time,
+                            data: data.into_owned(),
+                        });
+                    }
+                    Record::Metadata(m) => contents.metadata.push(m),
+                    _ => {}
+                }
+            }
+        }
+    }
+    Ok(contents)
+}
+
+/// Messages of the channels `wanted` selects, stably sorted by log time.
+fn messages_of<'c>(contents: &'c Contents, wanted: &[u16]) -> Vec<&'c RawMessage> {
+    let mut out: Vec<&RawMessage> = contents
+        .messages
+        .iter()
+        .filter(|m| wanted.contains(&m.channel_id))
+        .collect();
+    out.sort_by_key(|m| m.log_time);
+    out
+}
+
+/// The header stamp in nanoseconds; an unset stamp (0 s, 0 ns) falls back to the log time.
+fn stamp_ns(
+    stamp: &msgs::Time,
+    log_time: u64,
+    topic: &str,
+    index: usize,
+) -> Result<u64, McapError> {
+    let msgs::Time { sec, nanosec } = *stamp;
+    if sec == 0 && nanosec == 0 {
+        return Ok(log_time);
+    }
+    let sec = u64::try_from(sec).map_err(|_| McapError::NegativeStamp {
+        topic: topic.to_owned(),
+        index,
+        sec,
+    })?;
+    Ok(sec * 1_000_000_000 + u64::from(nanosec))
+}
+
+fn joint_sample(
+    msg: &RawMessage,
+    joint_names: &[&str],
+    topic: &str,
+    index: usize,
+) -> Result<JointSample, McapError> {
+    let js: JointState = msgs::from_cdr(&msg.data, topic, index)?;
+    let n = js.name.len();
+    for (field, len, optional) in [
+        ("position", js.position.len(), false),
+        ("velocity", js.velocity.len(), true),
+        ("effort", js.effort.len(), true),
+    ] {
+        if len != n && !(optional && len == 0) {
+            return Err(McapError::LengthMismatch {
+                topic: topic.to_owned(),
+                index,
+                field,
+                len,
+                expected: n,
+            });
+        }
+    }
+    let mut by_name = BTreeMap::new();
+    for (i, name) in js.name.iter().enumerate() {
+        if by_name.insert(name.as_str(), i).is_some() {
+            return Err(McapError::DuplicateJoint {
+                joint: name.clone(),
+                topic: topic.to_owned(),
+                index,
+            });
+        }
+    }
+    let mut order = Vec::with_capacity(joint_names.len());
+    for &joint in joint_names {
+        let i = *by_name.get(joint).ok_or_else(|| McapError::MissingJoint {
+            joint: joint.to_owned(),
+            topic: topic.to_owned(),
+            index,
+            available: js.name.clone(),
+        })?;
+        order.push(i);
+    }
+    let pick = |values: &[f64]| -> Vec<f64> {
+        if values.is_empty() {
+            Vec::new()
+        } else {
+            order
+                .iter()
+                .filter_map(|&i| values.get(i).copied())
+                .collect()
+        }
+    };
+    let position = pick(&js.position);
+    if let Some((joint, &value)) = joint_names
+        .iter()
+        .zip(&position)
+        .find(|(_, v)| !v.is_finite())
+    {
+        return Err(McapError::NonFinite {
+            joint: (*joint).to_owned(),
+            value,
+            topic: topic.to_owned(),
+            index,
+        });
+    }
+    Ok(JointSample {
+        stamp_ns: stamp_ns(&js.header.stamp, msg.log_time, topic, index)?,
+        position,
+        velocity: pick(&js.velocity),
+        effort: pick(&js.effort),
+    })
+}
+
+fn parse_episode(m: &records::Metadata) -> Result<EpisodeMeta, McapError> {
+    let bad = |key, value: Option<&String>, expected| McapError::BadEpisodeMetadata {
+        record: m.name.clone(),
+        key,
+        value: value.cloned(),
+        expected,
+    };
+    let get = |key, expected| m.metadata.get(key).ok_or_else(|| bad(key, None, expected));
+    let int = |key| -> Result<u64, McapError> {
+        let expected = "an unsigned integer";
+        let v = get(key, expected)?;
+        v.parse().map_err(|_| bad(key, Some(v), expected))
+    };
+
+    let expected_id = "an unsigned 32-bit integer equal to the record name's suffix";
+    let id_text = get("id", expected_id)?;
+    let id: u32 = id_text
+        .parse()
+        .ok()
+        .filter(|id: &u32| m.name.strip_prefix(EPISODE_METADATA_PREFIX) == Some(&id.to_string()))
+        .ok_or_else(|| bad("id", Some(id_text), expected_id))?;
+    let expected_kind = "`exploration` or `demonstration`";
+    let kind_text = get("kind", expected_kind)?;
+    let kind =
+        EpisodeKind::parse(kind_text).ok_or_else(|| bad("kind", Some(kind_text), expected_kind))?;
+    let expected_bool = "`true` or `false`";
+    let cup_text = get("ball_in_cup", expected_bool)?;
+    let ball_in_cup = match cup_text.as_str() {
+        "true" => true,
+        "false" => false,
+        _ => return Err(bad("ball_in_cup", Some(cup_text), expected_bool)),
+    };
+    let start_ns = int("start_ns")?;
+    let end_ns = int("end_ns")?;
+    if start_ns > end_ns {
+        return Err(McapError::EpisodeRange {
+            id,
+            start_ns,
+            end_ns,
+        });
+    }
+    Ok(EpisodeMeta {
+        id,
+        kind,
+        ball_in_cup,
+        start_ns,
+        end_ns,
+    })
+}
+
+/// Decode a joint recording from MCAP bytes, ours or a user's ROS 2 recording.
+///
+/// - Joint states: every channel whose schema is `sensor_msgs/msg/JointState` with message
+///   encoding `cdr`, on any topic. If several topics qualify, `/joint_states` is preferred,
+///   otherwise the alphabetically first topic is used. Messages are sorted by log time.
+/// - CDR: plain CDR in either byte order (encapsulation `00 00` or `00 01`); anything else is
+///   an error.
+/// - Joints are matched by name: a message may list more joints, in any order; the sample's
+///   vectors follow `joint_names`. A requested joint missing from a message is an error naming
+///   the joint and the message index; so is a NaN or infinite requested position.
+/// - `velocity` and `effort` are left empty when a message's sequences are empty (ROS allows
+///   that); otherwise they are reordered like `position`, and may hold NaN.
+/// - `stamp_ns` is the header stamp, or the log time when the header stamp is unset (0).
+/// - Episodes come from the `ilirl.episode.<id>` metadata records, sorted by id. **Without any
+///   such record** (a user's recording) there is one episode: id 0, kind Demonstration,
+///   `ball_in_cup = false`, spanning the first to the last sample stamp.
+/// - Ball poses come from `/ball_pose` (`geometry_msgs/msg/PoseStamped`, `cdr`) if present.
+pub fn decode(bytes: &[u8], joint_names: &[&str]) -> Result<JointRecording, McapError> {
+    check_joint_names(joint_names)?;
+    let contents = scan(bytes)?;
+
+    let is_joint = |c: &ChannelInfo| {
+        c.schema_name == JOINT_STATE_SCHEMA && c.message_encoding == MESSAGE_ENCODING
+    };
+    let mut topics: Vec<&str> = contents
+        .channels
+        .values()
+        .filter(|c| is_joint(c))
+        .map(|c| c.topic.as_str())
+        .collect();
+    topics.sort_unstable();
+    let topic = match topics
+        .iter()
+        .find(|t| **t == JOINT_STATE_TOPIC)
+        .or(topics.first())
+    {
+        Some(t) => (*t).to_owned(),
+        None => {
+            return Err(McapError::NoJointStateChannel {
+                channels: contents
+                    .channels
+                    .values()
+                    .map(|c| format!("{} ({}, {})", c.topic, c.schema_name, c.message_encoding))
+                    .collect(),
+            });
+        }
+    };
+    let ids: Vec<u16> = contents
+        .channels
+        .iter()
+        .filter(|(_, c)| is_joint(c) && c.topic == topic)
+        .map(|(id, _)| *id)
+        .collect();
+    let messages = messages_of(&contents, &ids);
+    if messages.is_empty() {
+        return Err(McapError::NoSamples { topic });
+    }
+    let samples = messages
+        .iter()
+        .enumerate()
+        .map(|(index, m)| joint_sample(m, joint_names, &topic, index))
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let ball_ids: Vec<u16> = contents
+        .channels
+        .iter()
+        .filter(|(_, c)| {
+            c.topic == BALL_POSE_TOPIC
+                && c.schema_name == POSE_STAMPED_SCHEMA
+                && c.message_encoding == MESSAGE_ENCODING
+        })
+        .map(|(id, _)| *id)
+        .collect();
+    let ball = messages_of(&contents, &ball_ids)
+        .iter()
+        .enumerate()
+        .map(|(index, m)| {
+            let msg: PoseStamped = msgs::from_cdr(&m.data, BALL_POSE_TOPIC, index)?;
+            let (p, q) = (&msg.pose.position, &msg.pose.orientation);
+            let (position, orientation_xyzw) = ([p.x, p.y, p.z], [q.x, q.y, q.z, q.w]);
+            if !position
+                .iter()
+                .chain(&orientation_xyzw)
+                .all(|x| x.is_finite())
+            {
+                return Err(McapError::NonFiniteBall {
+                    topic: BALL_POSE_TOPIC.to_owned(),
+                    index,
+                });
+            }
+            Ok(PoseSample {
+                stamp_ns: stamp_ns(&msg.header.stamp, m.log_time, BALL_POSE_TOPIC, index)?,
+                position,
+                orientation_xyzw,
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let mut episodes = contents
+        .metadata
+        .iter()
+        .filter(|m| m.name.starts_with(EPISODE_METADATA_PREFIX))
+        .map(parse_episode)
+        .collect::<Result<Vec<_>, _>>()?;
+    episodes.sort_by_key(|e| e.id);
+    if let Some(pair) = episodes.windows(2).find(|w| w[0].id == w[1].id) {
+        return Err(McapError::DuplicateEpisode { id: pair[0].id });
+    }
+    if episodes.is_empty() {
+        let stamps = samples.iter().map(|s| s.stamp_ns);
+        episodes.push(EpisodeMeta {
+            id: 0,
+            kind: EpisodeKind::Demonstration,
+            ball_in_cup: false,
+            start_ns: stamps.clone().min().unwrap_or(0),
+            end_ns: stamps.max().unwrap_or(0),
+        });
+    }
+
+    Ok(JointRecording {
+        joint_names: joint_names.iter().map(|s| (*s).to_owned()).collect(),
+        samples,
+        episodes,
+        ball,
+    })
+}
+
+/// Read and [`decode`] an MCAP file; errors name the file.
+pub fn read_file(path: &Path, joint_names: &[&str]) -> Result<JointRecording, McapReadError> {
+    let bytes = std::fs::read(path).map_err(|cause| McapReadError::Io {
+        path: path.to_owned(),
+        cause,
+    })?;
+    decode(&bytes, joint_names).map_err(|error| McapReadError::Decode {
+        path: path.to_owned(),
+        error,
+    })
+}
