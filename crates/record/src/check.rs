@@ -94,10 +94,10 @@ impl Comparison {
 
 fn parse_term(text: &str, side: &'static str, raw: &str) -> Result<Term, ParseError> {
     let t = raw.trim();
-    if let Ok(x) = t.parse::<f64>() {
-        if x.is_finite() {
-            return Ok(Term::Number(x));
-        }
+    if let Ok(x) = t.parse::<f64>()
+        && x.is_finite()
+    {
+        return Ok(Term::Number(x));
     }
     let bad = || ParseError::BadTerm {
         text: text.to_string(),

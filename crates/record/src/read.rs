@@ -84,7 +84,7 @@ impl RrdScalars {
                 let v = v
                     .as_primitive_opt::<Float64Type>()
                     .context("scalars are not f64")?;
-                if v.len() > 0 {
+                if !v.is_empty() {
                     out.push((steps.value(row), v.value(0)));
                 }
             }
