@@ -30,7 +30,7 @@ pub enum EnvName {
     Grid2,
     Grid3,
     Hanoi,
-    /// The Panda experiment: its task comes from recordings (`robotics`), not from a name.
+    /// The Panda experiment: its task comes from recordings (`robot_experiment`), not from a name.
     Robot,
 }
 

@@ -5,5 +5,7 @@
 
 mod common;
 mod irl;
+mod limits;
 mod mdp;
+mod shapes;
 mod teach;

@@ -52,6 +52,66 @@ impl BandOrdering {
     pub fn bandwidths(&self) -> (usize, usize) {
         (self.kl, self.ku)
     }
+
+    /// The bandwidths [`BandLu`] stores: `kl` and `ku` rounded up to whole vectors, at least
+    /// one vector each (a zero bandwidth, as in a pattern of self-loops or a one-way chain,
+    /// is stored as one vector of zeros so that every column has rows above and below it).
+    pub fn padded_bandwidths(&self) -> (usize, usize) {
+        (padded(self.kl), padded(self.ku))
+    }
+
+    /// States in the ordering.
+    pub fn n_states(&self) -> usize {
+        self.perm.len()
+    }
+
+    /// Bytes of the factors [`BandLu::new`] allocates: `n * (pl + 1 + pu)` doubles, saturating
+    /// (the estimate is made before anything is allocated).
+    pub fn lu_bytes(&self) -> u64 {
+        let (pl, pu) = self.padded_bandwidths();
+        let width = (pl as u64).saturating_add(pu as u64).saturating_add(1);
+        (self.perm.len() as u64)
+            .saturating_mul(width)
+            .saturating_mul(std::mem::size_of::<f64>() as u64)
+    }
+
+    /// Multiply-adds of one factorisation, at most `n * pl * pu` (saturating).
+    pub fn factor_work(&self) -> u64 {
+        let (pl, pu) = self.padded_bandwidths();
+        (self.perm.len() as u64)
+            .saturating_mul(pl as u64)
+            .saturating_mul(pu as u64)
+    }
+
+    /// Whether a [`BandLu`] of this ordering is worth making in place of an iteration that
+    /// costs about `iterative_work` multiply-adds (the caller's estimate: passes times work per
+    /// pass). The factors must fit [`BAND_MEMORY_BUDGET_BYTES`] (estimated here, before
+    /// anything is allocated), and one factorisation must cost at most
+    /// [`BAND_WORK_FLOOR`] or at most [`BAND_WORK_RATIO`] times the iteration. A band as wide
+    /// as the matrix (random successors) fails this long before the machine runs out of
+    /// memory; a gridworld's or a chain's band always passes.
+    pub fn worth_factoring(&self, iterative_work: u64) -> bool {
+        let work = self.factor_work();
+        self.lu_bytes() <= BAND_MEMORY_BUDGET_BYTES
+            && (work <= BAND_WORK_FLOOR || work <= iterative_work.saturating_mul(BAND_WORK_RATIO))
+    }
+}
+
+/// Most bytes a banded LU may take (256 MiB): a 20k-state MDP with local successors needs
+/// ~30 MiB, the same MDP with random successors ~6 GiB.
+pub const BAND_MEMORY_BUDGET_BYTES: u64 = 256 << 20;
+
+/// Factorisations of at most 2^24 multiply-adds (a few milliseconds: every paper environment,
+/// any band up to ~60 wide at 4000 states) are always made.
+pub const BAND_WORK_FLOOR: u64 = 1 << 24;
+
+/// Above the floor, a factorisation may cost this many times the iteration it replaces
+/// (Newton makes a few per cold solve; its multiply-adds run in whole vectors).
+pub const BAND_WORK_RATIO: u64 = 8;
+
+/// A bandwidth rounded up to whole vectors, at least one.
+fn padded(k: usize) -> usize {
+    k.max(1).next_multiple_of(LANES)
 }
 
 fn reverse_cuthill_mckee(n: usize, row_start: &[usize], cols: &[usize]) -> Vec<usize> {
@@ -101,7 +161,8 @@ const LANES: usize = 8;
 
 /// LU factors of a banded matrix, stored column by column (LAPACK's band layout): column `j`
 /// holds rows `j - pu ..= j + pl`, where `pu >= ku` and `pl >= kl` are the bandwidths rounded
-/// up to whole vectors (the extra rows, and rows outside `0..n`, hold zeros). Elimination and
+/// up to whole vectors, at least one each ([`BandOrdering::padded_bandwidths`]; the extra
+/// rows, and rows outside `0..n`, hold zeros). Elimination and
 /// both triangular solves then run down contiguous columns in whole vectors, and each solve's
 /// serial dependency is one multiply-subtract per state (column-oriented substitution) instead
 /// of a dot product per state.
@@ -122,8 +183,7 @@ pub struct BandLu {
 impl BandLu {
     pub fn new(ordering: &BandOrdering) -> BandLu {
         let n = ordering.perm.len();
-        let pl = ordering.kl.next_multiple_of(LANES);
-        let pu = ordering.ku.next_multiple_of(LANES);
+        let (pl, pu) = ordering.padded_bandwidths();
         let width = pu + 1 + pl;
         BandLu {
             n,
@@ -388,7 +448,39 @@ mod tests {
         }
     }
 
-    fn check(n: usize, neighbours: fn(usize, usize) -> [usize; 4], padded: (usize, usize)) {
+    /// Zero lower or upper bandwidth (one state, self-loops, one-way chains up or down, a
+    /// triangular pattern): each stored as one vector of zeros on that side.
+    #[test]
+    fn zero_bandwidths_solve() {
+        type Neighbours = fn(usize, usize) -> [usize; 4];
+        // (states, neighbours of s, bandwidths, padded bandwidths)
+        type Case = (usize, Neighbours, (usize, usize), (usize, usize));
+        let cases: [Case; 7] = [
+            (1, |s, _| [s; 4], (0, 0), (8, 8)),
+            (2, |s, _| [s; 4], (0, 0), (8, 8)),
+            (3, |s, n| [s, (s + 1).min(n - 1), s, s], (0, 1), (8, 8)),
+            (3, |s, _| [s, s.saturating_sub(1), s, s], (1, 0), (8, 8)),
+            (17, |s, n| [s, (s + 1).min(n - 1), s, s], (0, 1), (8, 8)),
+            (17, |s, _| [s, s.saturating_sub(1), s, s], (1, 0), (8, 8)),
+            (
+                30,
+                |s, n| [s, (s + 1).min(n - 1), (s + 9).min(n - 1), s],
+                (0, 9),
+                (8, 16),
+            ),
+        ];
+        for (n, neighbours, bandwidths, padded) in cases {
+            let (row_start, cols, _) = pattern(n, neighbours);
+            let ord = BandOrdering::for_pattern(n, &row_start, &cols);
+            assert_eq!(ord.bandwidths(), bandwidths, "{n} states");
+            check(n, neighbours, padded);
+        }
+    }
+
+    type Pattern = (Vec<usize>, Vec<usize>, Vec<f64>);
+
+    /// The row-stochastic CSR pattern of `neighbours` (the first neighbour weighted double).
+    fn pattern(n: usize, neighbours: fn(usize, usize) -> [usize; 4]) -> Pattern {
         let mut row_start = vec![0];
         let mut cols = Vec::new();
         let mut vals = Vec::new();
@@ -408,6 +500,11 @@ mod tests {
             }
             row_start.push(cols.len());
         }
+        (row_start, cols, vals)
+    }
+
+    fn check(n: usize, neighbours: fn(usize, usize) -> [usize; 4], padded: (usize, usize)) {
+        let (row_start, cols, vals) = pattern(n, neighbours);
         let ord = BandOrdering::for_pattern(n, &row_start, &cols);
         let mut lu = BandLu::new(&ord);
         assert_eq!((lu.pl, lu.pu), padded, "bandwidths {:?}", ord.bandwidths());

@@ -39,6 +39,20 @@ pub enum IrlError {
     },
     #[error("{what} is not finite (weights too large?)")]
     NotFinite { what: &'static str },
+    /// A result (or the reward it came from) left the range of f64: an infinite or NaN
+    /// value, policy, reward or feature expectation is an error, never an answer.
+    #[error(
+        "{quantity} at index {index} is {value}, not a finite number: the weights or features \
+         are too large for f64; scale them down"
+    )]
+    NonFiniteResult {
+        /// What overflowed, and how it is indexed (e.g. "soft value V(s), index s").
+        quantity: &'static str,
+        index: usize,
+        value: f64,
+    },
+    #[error("reward table has {got} entries, expected S * A = {expected}")]
+    RewardLength { expected: usize, got: usize },
     #[error("weight vector has {got} entries, the MDP has {expected} features")]
     WeightLength { expected: usize, got: usize },
 }

@@ -34,9 +34,27 @@ pub fn sample_trajectory(
     random_action_prob: f64,
     rng: &mut impl Rng,
 ) -> Trajectory {
+    // The capacity is a hint: a long horizon grows the vector as it is walked.
+    let mut out = Vec::with_capacity(steps.min(1 << 16));
+    walk(mdp, policy, s0, steps, random_action_prob, rng, |s, a| {
+        out.push((s, a))
+    });
+    Trajectory { steps: out }
+}
+
+/// Walk [`sample_trajectory`]'s path (the same draws from `rng`), handing each (state, action)
+/// pair to `visit` instead of storing it.
+pub fn walk(
+    mdp: &Mdp,
+    policy: &[f64],
+    s0: usize,
+    steps: usize,
+    random_action_prob: f64,
+    rng: &mut impl Rng,
+    mut visit: impl FnMut(usize, usize),
+) {
     let n_a = mdp.n_actions();
     let (next, prob, _) = mdp.transition_arrays();
-    let mut out = Vec::with_capacity(steps);
     let mut s = s0;
     for _ in 0..steps {
         let a = if random_action_prob > 0.0 && rng.r#gen::<f64>() < random_action_prob {
@@ -45,7 +63,7 @@ pub fn sample_trajectory(
         } else {
             sample_categorical(&policy[s * n_a..(s + 1) * n_a], rng)
         };
-        out.push((s, a));
+        visit(s, a);
         let r = mdp.row_range(s, a);
         s = if r.len() == 1 {
             next[r.start]
@@ -53,5 +71,4 @@ pub fn sample_trajectory(
             next[r.start + sample_categorical(&prob[r], rng)]
         };
     }
-    Trajectory { steps: out }
 }

@@ -15,8 +15,23 @@
 //!   triangular solves; it starts with a first-order step for the change of r, taken without
 //!   a Bellman evaluation (see `SoftSolver::predict`).
 //!
-//! Both stop when ||B(V) - V||_inf <= tol * (1 - gamma), which bounds the value error by `tol`
-//! and the error of log pi by about 2 * tol.
+//! Both stop when ||B(V) - V||_inf <= max(tol * (1 - gamma), (64 + k) * eps * ||B(V)||_inf)
+//! (k the longest transition row, eps = f64::EPSILON). The first term bounds the value error
+//! by `tol` and the error of log pi by about 2 * tol; the second is the resolution of f64 at
+//! the value's magnitude (one Bellman evaluation rounds by up to about k + 4 ulps of ||V||),
+//! below which the residual is round-off: the tolerance becomes relative to ||V|| once
+//! tol * (1 - gamma) falls under it (rewards of 1e6 and more), so the solve converges instead
+//! of failing. Nothing changes for values small enough that tol * (1 - gamma) is resolvable.
+//!
+//! Newton needs a banded LU of I - gamma P_pi. Its memory and work are estimated from the
+//! band before anything is allocated; when it would not fit the memory budget or would cost
+//! more than the sweeps it replaces ([`BandOrdering::worth_factoring`] against
+//! ln(1e-12) / ln(gamma) sweeps over the pairs and transitions), as when random successors make
+//! the band as wide as the matrix, the solver runs the sweeps instead and says so in
+//! [`SolveStats::method`].
+//!
+//! A value, policy or reward that is not finite is an error
+//! ([`IrlError::NonFiniteResult`]), never an answer.
 
 use super::IrlError;
 use super::band::{BandLu, BandOrdering};
@@ -28,20 +43,47 @@ use crate::mdp::Mdp;
 /// factorisation (a full Newton step) at the next iteration.
 const REFACTOR_RATIO: f64 = 0.01;
 
+/// The residual floor, in ulps of ||B(V)||_inf, on top of one per entry of the longest
+/// transition row (see the module docs): a Bellman evaluation rounds by a few ulps, and the
+/// margin keeps the floor above that noise.
+const RESOLUTION_ULPS: f64 = 64.0;
+
+/// Largest accepted `max_iter`: the sweeps need about 37 / (1 - gamma) iterations to reach
+/// f64's resolution, so 10^7 covers gamma up to 1 - 4e-6; a larger cap would only let a solve
+/// that cannot finish run for days.
+pub const MAX_ITER_LIMIT: usize = 10_000_000;
+
 /// Which iteration reaches the soft fixed point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SoftMethod {
+    /// Soft policy iteration with banded LU solves (the plain sweeps when the band is too
+    /// large; see [`SolveStats::method`]).
     #[default]
     Newton,
+    /// Value iteration, V <- B(V).
     Sweeps,
+}
+
+impl SoftMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            SoftMethod::Newton => "newton (banded LU)",
+            SoftMethod::Sweeps => "sweeps",
+        }
+    }
 }
 
 /// Unchecked soft value iteration parameters; [`SoftViParams::check`] validates them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SoftViParams {
-    /// Bound on the error of the value function, default 1e-9.
+    /// Bound on the error of the value function, default 1e-9: the solve stops when
+    /// ||B(V) - V||_inf <= max(tol * (1 - gamma), (64 + k) * f64::EPSILON * ||B(V)||_inf), k the
+    /// longest transition row. The second term makes the tolerance relative to the value's
+    /// magnitude where f64 cannot resolve `tol` (|V| beyond ~1e5 at the default); the value
+    /// error is then at most that floor / (1 - gamma).
     pub tol: f64,
-    /// Cap on iterations (Newton steps or sweeps), default 10_000.
+    /// Cap on iterations (Newton steps or sweeps), default 10_000, at most
+    /// [`MAX_ITER_LIMIT`].
     pub max_iter: usize,
     pub method: SoftMethod,
 }
@@ -73,11 +115,11 @@ impl SoftViParams {
                 expected: "a finite number > 0",
             });
         }
-        if self.max_iter == 0 {
+        if !(1..=MAX_ITER_LIMIT).contains(&self.max_iter) {
             return Err(IrlError::Parameter {
                 name: "max_iter",
-                value: 0.0,
-                expected: "at least 1",
+                value: self.max_iter as f64,
+                expected: "between 1 and 10^7 (MAX_ITER_LIMIT)",
             });
         }
         Ok(SoftVi {
@@ -101,6 +143,10 @@ pub struct SolveStats {
     pub bellman_evaluations: usize,
     /// Banded LU factorisations.
     pub factorisations: usize,
+    /// The method that ran (in [`SoftSolver::totals`]: that of the last solve): the one asked
+    /// for, except [`SoftMethod::Sweeps`] in place of Newton when the banded LU is not
+    /// [`BandOrdering::worth_factoring`] (module docs).
+    pub method: SoftMethod,
 }
 
 /// A warm-startable soft value iteration solver for one MDP. Each [`SoftSolver::solve`] starts
@@ -140,6 +186,8 @@ pub struct SoftSolver<'m> {
     lu: Option<BandLu>,
     ordering: Option<BandOrdering>,
     has_factor: bool,
+    /// (64 + longest transition row) * eps: the residual floor per unit of ||B(V)||_inf.
+    resolution: f64,
     residual: Vec<f64>,
     scratch: Vec<f64>,
     /// Work of every solve since construction.
@@ -151,6 +199,7 @@ impl<'m> SoftSolver<'m> {
     pub fn new(mdp: &'m Mdp, params: SoftVi) -> Self {
         let (n, a) = (mdp.n_states(), mdp.n_actions());
         let nnz = mdp.policy_pattern().1.len();
+        let resolution = resolution(mdp);
         let mut mask_t = vec![0.0; n * a];
         for s in 0..n {
             for b in mdp.available_actions(s) {
@@ -178,6 +227,7 @@ impl<'m> SoftSolver<'m> {
             lu: None,
             ordering: None,
             has_factor: false,
+            resolution,
             residual: vec![0.0; n],
             scratch: Vec::with_capacity(n),
             totals: SolveStats::default(),
@@ -192,13 +242,15 @@ impl<'m> SoftSolver<'m> {
         self.converged = false;
     }
 
-    /// Solve for the reward table `reward[s * A + a]` (see [`Mdp::reward`]).
+    /// Solve for the reward table `reward[s * A + a]` (see [`Mdp::reward`]; entries of
+    /// unavailable pairs are ignored, those of available pairs must be finite).
     pub fn solve(&mut self, reward: &[f64]) -> Result<(), IrlError> {
-        assert_eq!(
-            reward.len(),
-            self.policy.len(),
-            "reward table must be [S * A]"
-        );
+        if reward.len() != self.policy.len() {
+            return Err(IrlError::RewardLength {
+                expected: self.policy.len(),
+                got: reward.len(),
+            });
+        }
         let (n, n_a) = (self.mdp.n_states(), self.mdp.n_actions());
         for (s, row) in reward.chunks_exact(n_a).enumerate() {
             for (a, &r) in row.iter().enumerate() {
@@ -219,19 +271,95 @@ impl<'m> SoftSolver<'m> {
     }
 
     fn solve_current_reward(&mut self) -> Result<(), IrlError> {
-        self.stats = SolveStats::default();
-        let out = match self.params.method {
+        let requested = self.params.method;
+        let method = match requested {
+            SoftMethod::Newton if self.band_fits() => SoftMethod::Newton,
+            SoftMethod::Newton | SoftMethod::Sweeps => SoftMethod::Sweeps,
+        };
+        self.stats = SolveStats {
+            method,
+            ..SolveStats::default()
+        };
+        let out = self.check_reward().and_then(|()| match method {
             SoftMethod::Sweeps => self.solve_sweeps(),
             SoftMethod::Newton => self.solve_newton(),
-        };
+        });
+        self.write_state_major();
+        let out = out.and_then(|()| {
+            finite_max_abs("policy pi(a|s), index s * A + a", &self.policy).map(|_| ())
+        });
         self.converged = out.is_ok();
         if self.converged {
             self.last_reward_t.clone_from(&self.reward_t);
         }
-        self.write_state_major();
+        if matches!(out, Err(IrlError::NonFiniteResult { .. })) {
+            // Do not warm-start the next solve from an overflowed V.
+            self.reset();
+        }
         self.totals.bellman_evaluations += self.stats.bellman_evaluations;
         self.totals.factorisations += self.stats.factorisations;
+        self.totals.method = method;
         out
+    }
+
+    /// Whether Newton's banded LU is [`BandOrdering::worth_factoring`] against the sweeps
+    /// (the ordering is made once, on the first call).
+    fn band_fits(&mut self) -> bool {
+        let mdp = self.mdp;
+        self.ordering
+            .get_or_insert_with(|| {
+                let (row_start, cols) = mdp.policy_pattern();
+                BandOrdering::for_pattern(mdp.n_states(), row_start, cols)
+            })
+            .worth_factoring(sweeps_work(mdp))
+    }
+
+    /// Every available pair's reward is finite.
+    fn check_reward(&self) -> Result<(), IrlError> {
+        let n = self.mdp.n_states();
+        let n_a = self.mdp.n_actions();
+        let finite = self
+            .reward_t
+            .iter()
+            .zip(&self.mask_t)
+            .all(|(r, &m)| m == 0.0 || r.is_finite());
+        if finite {
+            return Ok(());
+        }
+        for (i, (&r, &m)) in self.reward_t.iter().zip(&self.mask_t).enumerate() {
+            if m != 0.0 && !r.is_finite() {
+                return Err(IrlError::NonFiniteResult {
+                    quantity: "reward r(s, a), index s * A + a",
+                    index: (i % n) * n_a + i / n,
+                    value: r,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The stopping residual after a Bellman evaluation with residual `res`:
+    /// max(`tol_stop`, resolution * ||B(V)||_inf) (module docs); an error when B(V) or the
+    /// residual is not finite.
+    fn stop(&self, res: f64, tol_stop: f64) -> Result<f64, IrlError> {
+        let scale = finite_max_abs("soft value V(s), index s", &self.next_v)?;
+        if !res.is_finite() {
+            finite_max_abs("soft value V(s), index s", &self.v)?;
+            let (index, value) = self
+                .next_v
+                .iter()
+                .zip(&self.v)
+                .map(|(b, v)| b - v)
+                .enumerate()
+                .find(|(_, d)| !d.is_finite())
+                .unwrap_or((0, res));
+            return Err(IrlError::NonFiniteResult {
+                quantity: "soft Bellman residual B(V)(s) - V(s), index s",
+                index,
+                value,
+            });
+        }
+        Ok(tol_stop.max(self.resolution * scale))
     }
 
     /// After a converged solve, a first-order step for the new reward in place of the first
@@ -276,10 +404,11 @@ impl<'m> SoftSolver<'m> {
     }
 
     fn solve_sweeps(&mut self) -> Result<(), IrlError> {
-        let stop = self.params.tol * (1.0 - self.mdp.gamma());
-        let mut last = f64::INFINITY;
+        let tol_stop = self.params.tol * (1.0 - self.mdp.gamma());
+        let (mut last, mut stop) = (f64::INFINITY, tol_stop);
         for _ in 0..self.params.max_iter {
             let res = self.bellman();
+            stop = self.stop(res, tol_stop)?;
             std::mem::swap(&mut self.v, &mut self.next_v);
             last = res;
             if res <= stop {
@@ -295,15 +424,13 @@ impl<'m> SoftSolver<'m> {
 
     fn solve_newton(&mut self) -> Result<(), IrlError> {
         let gamma = self.mdp.gamma();
-        let stop = self.params.tol * (1.0 - gamma);
+        let tol_stop = self.params.tol * (1.0 - gamma);
         let mut previous = self.predict().unwrap_or(f64::INFINITY);
-        let mut last = f64::INFINITY;
+        let (mut last, mut stop) = (f64::INFINITY, tol_stop);
         for _ in 0..self.params.max_iter {
             let res = self.bellman();
             last = res;
-            if !res.is_finite() {
-                return Err(IrlError::NotFinite { what: "soft value" });
-            }
+            stop = self.stop(res, tol_stop)?;
             if res <= stop {
                 // One last Bellman step: V = B(V), and the policy is softmax Q(V), consistent.
                 std::mem::swap(&mut self.v, &mut self.next_v);
@@ -345,10 +472,9 @@ impl<'m> SoftSolver<'m> {
         let mut p_values = std::mem::take(&mut self.p_values);
         self.policy_matrix_of_last_evaluation(&mut p_values);
         self.p_values = p_values;
-        if self.ordering.is_none() {
-            self.ordering = Some(BandOrdering::for_pattern(mdp.n_states(), row_start, cols));
-        }
-        let ordering = self.ordering.as_ref().expect("set above");
+        let ordering = self
+            .ordering
+            .get_or_insert_with(|| BandOrdering::for_pattern(mdp.n_states(), row_start, cols));
         let lu = self.lu.get_or_insert_with(|| BandLu::new(ordering));
         lu.factor_i_minus_gamma_p(mdp.gamma(), row_start, cols, &self.p_values);
         self.has_factor = true;
@@ -531,6 +657,50 @@ fn max_abs_difference(a: &[f64], b: &[f64]) -> f64 {
         lanes[0] = lanes[0].max((x - y).abs());
     }
     lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]))
+}
+
+/// max_i |x_i|, or an error naming the first entry that is not finite.
+fn finite_max_abs(quantity: &'static str, xs: &[f64]) -> Result<f64, IrlError> {
+    let mut max = 0.0f64;
+    let mut finite = true;
+    for &x in xs {
+        max = max.max(x.abs());
+        finite &= x.is_finite();
+    }
+    if finite {
+        return Ok(max);
+    }
+    let (index, value) = xs
+        .iter()
+        .copied()
+        .enumerate()
+        .find(|(_, x)| !x.is_finite())
+        .unwrap_or((0, f64::NAN));
+    Err(IrlError::NonFiniteResult {
+        quantity,
+        index,
+        value,
+    })
+}
+
+/// Multiply-adds of the sweeps a banded Newton solve is weighed against: ln(1e-12) / ln(gamma)
+/// sweeps (those that shrink the residual by 1e12), each a pass over the pairs and transitions.
+fn sweeps_work(mdp: &Mdp) -> u64 {
+    let sweeps = ((1e-12f64).ln() / mdp.gamma().ln()).ceil();
+    let pass = (mdp.n_states() * mdp.n_actions() + mdp.n_transitions()) as f64;
+    // `as` saturates.
+    (sweeps * pass) as u64
+}
+
+/// (64 + the longest transition row) * eps: the residual floor of a Bellman evaluation per
+/// unit of ||B(V)||_inf (module docs).
+fn resolution(mdp: &Mdp) -> f64 {
+    let longest = (0..mdp.n_states())
+        .flat_map(|s| (0..mdp.n_actions()).map(move |a| (s, a)))
+        .map(|(s, a)| mdp.row_range(s, a).len())
+        .max()
+        .unwrap_or(0);
+    (RESOLUTION_ULPS + longest as f64) * f64::EPSILON
 }
 
 /// How the Bellman evaluation reads the transitions, chosen once per MDP.
@@ -740,6 +910,8 @@ impl DeterministicPolicy {
 
 /// Hard value iteration, V(s) = max_a Q(s, a), for the expert's optimal policy. Ties (Q within
 /// 1e-9 * (1 + |max|) of the best) go to the lowest action index, so the policy is reproducible.
+/// Stops as the soft solve does (module docs: `tol`, or f64's resolution at ||V||); the
+/// available pairs' rewards must be finite, and a value that overflows is an error.
 pub fn optimal_policy(
     mdp: &Mdp,
     reward: &[f64],
@@ -747,11 +919,30 @@ pub fn optimal_policy(
 ) -> Result<DeterministicPolicy, IrlError> {
     let gamma = mdp.gamma();
     let (n, n_a) = (mdp.n_states(), mdp.n_actions());
-    let stop = params.tol * (1.0 - gamma);
+    if reward.len() != n * n_a {
+        return Err(IrlError::RewardLength {
+            expected: n * n_a,
+            got: reward.len(),
+        });
+    }
+    for s in 0..n {
+        for a in mdp.available_actions(s) {
+            let r = reward[s * n_a + a];
+            if !r.is_finite() {
+                return Err(IrlError::NonFiniteResult {
+                    quantity: "reward r(s, a), index s * A + a",
+                    index: s * n_a + a,
+                    value: r,
+                });
+            }
+        }
+    }
+    let tol_stop = params.tol * (1.0 - gamma);
+    let resolution = resolution(mdp);
     let mut v = vec![0.0; n];
     let mut q = vec![f64::NEG_INFINITY; n * n_a];
     let mut converged = false;
-    let mut last = f64::INFINITY;
+    let (mut last, mut stop) = (f64::INFINITY, tol_stop);
     for _ in 0..params.max_iter {
         let mut res: f64 = 0.0;
         let mut next_v = vec![f64::NEG_INFINITY; n];
@@ -765,6 +956,8 @@ pub fn optimal_policy(
             res = res.max((next_v[s] - v[s]).abs());
         }
         v = next_v;
+        let scale = finite_max_abs("optimal value V*(s), index s", &v)?;
+        stop = tol_stop.max(resolution * scale);
         last = res;
         if res <= stop {
             converged = true;

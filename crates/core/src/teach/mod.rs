@@ -11,7 +11,9 @@
 //! - SPIRL (the learner's side, Algorithm 3) takes at step t every remaining demonstration whose
 //!   loss -sum_t gamma^t log pi_wt(a_t|s_t) is at most lambda, steps on their mean and removes
 //!   them; when none qualifies, lambda grows by its update step until one does. lambda starts
-//!   at 0, so the first step takes the easiest demonstrations, within one update step.
+//!   at 0, so the first step takes the easiest demonstrations, within one update step. A step
+//!   too small to change lambda in f64 (spirl-1e-300) makes lambda the smallest loss itself,
+//!   which is lambda + k * step rounded to f64 (see [`grow_lambda`]).
 //! - The batch baseline steps on the whole pool every step, for as many steps as the pool has
 //!   demonstrations.
 //!
@@ -176,17 +178,33 @@ pub fn self_paced_loss(
     loss
 }
 
-/// lambda after growing by whole update steps until `min_loss <= lambda`.
+/// Extra single steps [`grow_lambda`] takes after its jump of k steps (the jump's rounding
+/// leaves it at most a step or two short whenever a step is resolvable at lambda's scale).
+const LAMBDA_EXTRA_STEPS: usize = 64;
+
+/// lambda after growing by whole update steps until `min_loss <= lambda`: lambda + k * step
+/// for the smallest such k. When `step` is below f64's resolution at lambda's scale
+/// (lambda + step == lambda; a step of 1e-300), whole steps cannot be counted in f64: the
+/// exact lambda + k * step lies in [min_loss, min_loss + step) and rounds to `min_loss`,
+/// which is returned. The loop is bounded by [`LAMBDA_EXTRA_STEPS`] either way. A NaN
+/// `min_loss` comes back as NaN (the caller's error).
 pub fn grow_lambda(lambda: f64, step: f64, min_loss: f64) -> f64 {
     if min_loss <= lambda {
         return lambda;
     }
     let k = ((min_loss - lambda) / step).ceil().max(1.0);
     let mut grown = lambda + k * step;
-    while grown < min_loss {
-        grown += step;
+    for _ in 0..LAMBDA_EXTRA_STEPS {
+        if grown >= min_loss {
+            return grown;
+        }
+        let next = grown + step;
+        if next == grown {
+            break;
+        }
+        grown = next;
     }
-    grown
+    if grown >= min_loss { grown } else { min_loss }
 }
 
 /// w0 of seed index `i`: uniform in [-1, 1]^d from the stream "w0".
@@ -229,5 +247,44 @@ mod tests {
         assert_eq!(grow_lambda(0.5, 0.1, 0.3), 0.5);
         let l = grow_lambda(0.0, 0.01, 2.5);
         assert!((2.5..2.5 + 0.01 + 1e-12).contains(&l));
+        // The jump of k steps and the single steps after it, as the loop always took them.
+        for (lambda, step, min) in [(0.0f64, 0.01f64, 2.5f64), (1.0, 0.1, 1.05), (3.0, 0.3, 7.7)] {
+            let k = ((min - lambda) / step).ceil().max(1.0);
+            let mut want = lambda + k * step;
+            while want < min {
+                want += step;
+            }
+            assert_eq!(grow_lambda(lambda, step, min).to_bits(), want.to_bits());
+        }
+    }
+
+    /// spirl-1e-300: a step lost in rounding (lambda + step == lambda) must not spin; lambda
+    /// becomes the smallest loss, the rounding of lambda + k * step.
+    #[test]
+    fn lambda_step_lost_in_rounding_terminates() {
+        for (lambda, min) in [
+            (0.0, 2.5),
+            (10.0, 10.5),
+            (10.0, 10.000_000_000_000_002),
+            (1e6, 3e7),
+        ] {
+            let l = grow_lambda(lambda, 1e-300, min);
+            assert!(
+                l >= min && l <= min * (1.0 + 4.0 * f64::EPSILON),
+                "{lambda} -> {l} for {min}"
+            );
+        }
+        assert_eq!(grow_lambda(10.0, 1e-300, 10.5), 10.5);
+        // Steps at the edge of the resolution still land on or just past the smallest loss.
+        let ulp = 10.0f64.next_up() - 10.0;
+        for step in [ulp / 4.0, ulp / 2.0, ulp, 3.0 * ulp] {
+            let l = grow_lambda(10.0, step, 10.0 + 1000.0 * ulp);
+            assert!(
+                l >= 10.0 + 1000.0 * ulp && l <= 10.0 + 1004.0 * ulp,
+                "step {step}: {l}"
+            );
+        }
+        assert!(grow_lambda(0.0, 1e-300, f64::NAN).is_nan());
+        assert_eq!(grow_lambda(0.0, 1e-300, f64::INFINITY), f64::INFINITY);
     }
 }

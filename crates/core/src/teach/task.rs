@@ -3,7 +3,7 @@
 
 use rand::Rng;
 
-use crate::irl::occupancy::{Horizon, feature_expectation, trajectory_features};
+use crate::irl::occupancy::{Horizon, trajectory_features, try_feature_expectation};
 use crate::irl::sample::sample_trajectory;
 use crate::irl::{DeterministicPolicy, IrlError, SoftSolver, SoftVi, SoftViParams, optimal_policy};
 use crate::mdp::{Mdp, Trajectory};
@@ -53,7 +53,7 @@ impl Task {
             .map(|&s| sample_trajectory(&mdp, &table, s, horizon, random_action_prob, rng))
             .collect();
         let expert_features =
-            feature_expectation(&mdp, &table, mdp.start(), Horizon::Finite(horizon));
+            try_feature_expectation(&mdp, &table, mdp.start(), Horizon::Finite(horizon))?;
         Self::assemble(
             mdp,
             (true_weights, reward),

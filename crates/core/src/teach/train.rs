@@ -23,9 +23,17 @@ pub enum FeatureEstimate {
     /// Exact, by occupancy propagation.
     #[default]
     Exact,
-    /// Mean of `rollouts` sampled trajectories from the minibatch's starts.
+    /// Mean of `rollouts` sampled trajectories from the minibatch's starts, 1 to
+    /// [`MAX_MC_ROLLOUTS`].
     MonteCarlo { rollouts: usize },
 }
+
+/// Most Monte-Carlo rollouts per feature expectation (10^6). Every learner step samples that
+/// many trajectories of H steps, so the cap bounds a step at ~10^6 H samples (seconds); at
+/// 10^6 the estimate's standard error is already ~0.1% of mu's scale, and past that the exact
+/// estimate ([`FeatureEstimate::Exact`], H passes over the transitions) is both cheaper and
+/// exact.
+pub const MAX_MC_ROLLOUTS: usize = 1_000_000;
 
 /// Which start distribution the learner's own mu_pi_wt is taken from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -69,7 +77,8 @@ pub struct TrainConfig {
 }
 
 /// Train from `w0` with `strategy`. `order_rng` shuffles the random teacher's order,
-/// `rollout_rng` drives Monte-Carlo feature expectations.
+/// `rollout_rng` drives Monte-Carlo feature expectations. A Monte-Carlo estimate needs 1 to
+/// [`MAX_MC_ROLLOUTS`] rollouts, SPIRL a finite lambda step > 0.
 pub fn train(
     task: &Task,
     strategy: Strategy,
@@ -78,6 +87,24 @@ pub fn train(
     order_rng: &mut impl Rng,
     rollout_rng: &mut impl Rng,
 ) -> Result<History, IrlError> {
+    if let FeatureEstimate::MonteCarlo { rollouts } = config.estimate
+        && !(1..=MAX_MC_ROLLOUTS).contains(&rollouts)
+    {
+        return Err(IrlError::Parameter {
+            name: "Monte-Carlo rollouts",
+            value: rollouts as f64,
+            expected: "between 1 and 10^6 (MAX_MC_ROLLOUTS); use the exact estimate beyond",
+        });
+    }
+    if let Strategy::SelfPaced { lambda_step } = strategy
+        && !(lambda_step.is_finite() && lambda_step > 0.0)
+    {
+        return Err(IrlError::Parameter {
+            name: "SPIRL lambda step",
+            value: lambda_step,
+            expected: "a finite number > 0",
+        });
+    }
     match strategy {
         Strategy::Teacher(teacher) => {
             train_in_order(task, teacher, w0, config, order_rng, rollout_rng)
@@ -134,7 +161,9 @@ fn train_omniscient(
 /// Algorithm 3 (SPIRL): at step t, with pi_wt from soft value iteration, take every remaining
 /// demonstration whose loss -sum_t gamma^t log pi_wt(a_t|s_t) is at most lambda, step on their
 /// mean and remove them. lambda starts at 0 and, when no demonstration qualifies ("lambda is
-/// too small"), grows by whole multiples of `lambda_step` until one does.
+/// too small"), grows by whole multiples of `lambda_step` until one does ([`grow_lambda`]).
+/// Every step takes at least one demonstration, so the loop ends after at most the pool's
+/// size of steps; a loss that is NaN is an error.
 fn train_self_paced(
     task: &Task,
     lambda_step: f64,
@@ -154,8 +183,16 @@ fn train_self_paced(
             .iter()
             .map(|&i| self_paced_loss(&task.demos[i], &log_pi, n_a, gamma))
             .collect();
+        if let Some(at) = losses.iter().position(|l| l.is_nan()) {
+            return Err(IrlError::NonFiniteResult {
+                quantity: "SPIRL loss of demonstration, index in the pool",
+                index: remaining.get(at).copied().unwrap_or(0),
+                value: f64::NAN,
+            });
+        }
         let min = losses.iter().copied().fold(f64::INFINITY, f64::min);
-        lambda = grow_lambda(lambda, lambda_step, min);
+        // (`max`: lambda >= the smallest loss, so the step takes at least one demonstration.)
+        lambda = grow_lambda(lambda, lambda_step, min).max(min);
         let mut taken = Vec::new();
         let mut kept = Vec::new();
         for (&i, &l) in remaining.iter().zip(&losses) {
