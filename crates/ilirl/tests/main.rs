@@ -6,9 +6,14 @@
 
 mod cli;
 mod common;
+mod demo;
 mod determinism;
 mod discretise;
+mod kinematics;
 mod mcap;
 mod mdp_json;
 mod record;
-mod robot;
+mod robot_experiment;
+mod rollout;
+mod scene;
+mod shard;

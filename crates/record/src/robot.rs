@@ -14,9 +14,8 @@ use rerun::external::re_importer::UrdfTree;
 use rerun::external::re_importer::external::urdf_rs;
 
 use super::Recorder;
-use ilirl_robot::PANDA_JOINTS;
-use ilirl_sim::SceneParams;
-use ilirl_sim::demo::{EpisodeKind, Sample, Session};
+use ilirl_robot::episode::{EpisodeKind, Sample, Session};
+use ilirl_robot::{PANDA_JOINTS, Workspace};
 
 /// Robot transforms are logged every this many recorded samples (60 Hz / 2 = 30 Hz): smooth
 /// playback at half the file size.
@@ -114,8 +113,8 @@ pub fn episode_offsets(session: &Session, gap_secs: f64) -> Vec<f64> {
         .collect()
 }
 
-/// Log the static scene: table, cup, obstacle.
-pub fn log_scene(rec: &Recorder, scene: &SceneParams) -> anyhow::Result<()> {
+/// Log the static scene: table, cup, obstacle (`SceneParams::workspace` of the simulator).
+pub fn log_scene(rec: &Recorder, scene: &Workspace) -> anyhow::Result<()> {
     let s = rec.stream();
     s.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
     s.log_static(
@@ -263,7 +262,7 @@ pub fn log_session(
     Ok(())
 }
 
-/// The discretised state space as seen from the tray (plain data; `robotics` computes it).
+/// The discretised state space as seen from the tray (plain data; `robot_experiment::rerun_log` computes it).
 #[derive(Debug, Clone)]
 pub struct StateView {
     /// Tray centre of each component's mean configuration (forward kinematics), metres.

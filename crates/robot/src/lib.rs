@@ -1,18 +1,24 @@
 //! ilirl-robot: the robot model. The Panda with its spoon as a kinematic model: the URDF
 //! `urdf/panda_spoon.urdf` read into a serial chain (`kinematics`), forward kinematics of every
-//! link and the "spoon horizontal" inverse kinematics of the tray frame; and joint space
-//! discretised into an MDP's states by a Gaussian mixture (`discretise`).
+//! link and the "spoon horizontal" inverse kinematics of the tray frame; joint space
+//! discretised into an MDP's states by a Gaussian mixture (`discretise`); what the robot is
+//! commanded to do (`control`: the LQR, the demonstrator's plans and their timing); and the
+//! plain data the simulator and the recordings share: the cup and obstacle (`workspace`), the
+//! recorded episodes (`episode`).
 //!
-//! Layer "models": uses ilirl-core, linfa, nalgebra and urdf-rs; never rapier or rerun. The
-//! only file access is `SerialChain::from_file`.
+//! Layer "models": uses ilirl-core, linfa, nalgebra, rand and urdf-rs; never rapier or rerun.
+//! The only file access is `SerialChain::from_file`.
 
 pub mod control;
 pub mod discretise;
+pub mod episode;
 pub mod kinematics;
+pub mod workspace;
 
 pub use kinematics::{
     Ik, IkParams, JointLimitError, JointLimits, KinematicsError, SerialChain, tilt_rad,
 };
+pub use workspace::Workspace;
 
 /// Number of arm joints.
 pub const DOF: usize = 7;

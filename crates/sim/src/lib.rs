@@ -4,6 +4,10 @@
 //! nalgebra) in one function, [`pose_from_rapier`]; joint angles are read as `f64` casts of
 //! rapier's generalized coordinates in [`Scene::joint_positions`].
 //!
+//! The settings and their checks are in `params` ([`SceneParams`], with the cup and obstacle
+//! as plain geometry for the planner and the recordings: [`SceneParams::workspace`]); the
+//! scene is built as its parts, arm first, then table, cup, obstacle and ball.
+//!
 //! Layer "edges": may use `robot` and core; must not import `experiment` or `cli`.
 //!
 //! # Choices (and why)
@@ -36,13 +40,16 @@
 //!   on which the robot base stands at the origin.
 
 pub mod demo;
+mod params;
 pub mod rollout;
+
+pub use params::SceneParams;
 
 use std::time::Instant;
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
-use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, UrdfRobotHandles};
 
 use ilirl_robot::{self as robot, DOF, KinematicsError, SerialChain};
 
@@ -77,8 +84,8 @@ pub enum SimError {
     MissingInRapier { what: &'static str, name: String },
     #[error(transparent)]
     Kinematics(#[from] KinematicsError),
-    #[error("planning failed: {what}")]
-    Planning { what: &'static str },
+    #[error(transparent)]
+    Plan(#[from] ilirl_robot::control::PlanError),
     #[error("a rollout needs at least one target component (the MDP has no states)")]
     NoComponents,
     #[error(
@@ -95,196 +102,6 @@ pub enum SimError {
     ComponentNotFinite { index: usize, field: &'static str },
     #[error(transparent)]
     Control(#[from] ilirl_robot::control::ControlError),
-}
-
-/// Unchecked scene settings; [`Scene::new`] validates them.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SceneParams {
-    /// Fixed physics time step, seconds (default 1/240); in (0, 0.02].
-    pub dt_secs: f64,
-    /// rapier solver iterations per step (default 8); 1..=64.
-    pub solver_iterations: usize,
-    /// Ball radius, metres (default 0.02); in [0.005, 0.028] so it fits the 58 mm tray.
-    pub ball_radius_m: f64,
-    /// Ball mass, kg (default 0.05); in (0, 1].
-    pub ball_mass_kg: f64,
-    /// Ball friction coefficient (default 0.6); in [0, 2].
-    pub ball_friction: f64,
-    /// Ball restitution (default 0.05); in [0, 1].
-    pub ball_restitution: f64,
-    /// Centre of the cup's floor (its inside bottom) in the world, metres
-    /// (default (0.45, -0.45, 0)); 0.2..=1.0 m from the base axis, z in [0, 0.5].
-    pub cup_floor_center_m: [f64; 3],
-    /// Cup inner radius, metres (default 0.06); in (ball radius, 0.2].
-    pub cup_inner_radius_m: f64,
-    /// Cup wall height above its floor, metres (default 0.08); in (0, 0.3].
-    pub cup_height_m: f64,
-    /// Centre of the obstacle box, metres (default (0.55, -0.2, 0.15)); 0.2..=1.0 m from the
-    /// base axis, z in [0, 1].
-    pub obstacle_center_m: [f64; 3],
-    /// Half extents of the obstacle box, metres (default (0.05, 0.05, 0.15)); each in (0, 0.3].
-    pub obstacle_half_extents_m: [f64; 3],
-    /// Motor stiffness per joint, N m/rad (default 6000 for joints 1-4, 1000 for 5-7).
-    pub stiffness_nm_per_rad: [f64; DOF],
-    /// Motor damping per joint, N m s/rad (default 300 for joints 1-4, 30 for 5-7).
-    pub damping_nms_per_rad: [f64; DOF],
-}
-
-impl Default for SceneParams {
-    fn default() -> Self {
-        Self {
-            dt_secs: 1.0 / 240.0,
-            solver_iterations: 8,
-            ball_radius_m: 0.02,
-            ball_mass_kg: 0.05,
-            ball_friction: 0.6,
-            ball_restitution: 0.05,
-            cup_floor_center_m: [0.45, -0.45, 0.0],
-            cup_inner_radius_m: 0.06,
-            cup_height_m: 0.08,
-            obstacle_center_m: [0.55, -0.2, 0.15],
-            obstacle_half_extents_m: [0.05, 0.05, 0.15],
-            stiffness_nm_per_rad: [6000.0, 6000.0, 6000.0, 6000.0, 1000.0, 1000.0, 1000.0],
-            damping_nms_per_rad: [300.0, 300.0, 300.0, 300.0, 30.0, 30.0, 30.0],
-        }
-    }
-}
-
-fn in_range(
-    name: &'static str,
-    value: f64,
-    lo: f64,
-    hi: f64,
-    lo_open: bool,
-    expected: &'static str,
-) -> Result<(), SimError> {
-    let above = if lo_open { value > lo } else { value >= lo };
-    if value.is_finite() && above && value <= hi {
-        Ok(())
-    } else {
-        Err(SimError::Parameter {
-            name,
-            value,
-            expected,
-        })
-    }
-}
-
-fn check_place(name: &'static str, p: [f64; 3], z_max: f64) -> Result<(), SimError> {
-    let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
-    let expected = "finite, 0.2..=1.0 m from the robot base axis, z from 0 up to the limit";
-    if p.iter().all(|v| v.is_finite()) && (0.2..=1.0).contains(&r) && (0.0..=z_max).contains(&p[2])
-    {
-        Ok(())
-    } else {
-        Err(SimError::Position {
-            name,
-            value: p,
-            expected,
-        })
-    }
-}
-
-impl SceneParams {
-    fn check(&self) -> Result<(), SimError> {
-        in_range("dt_secs", self.dt_secs, 0.0, 0.02, true, "in (0, 0.02] s")?;
-        in_range(
-            "solver_iterations",
-            self.solver_iterations as f64,
-            1.0,
-            64.0,
-            false,
-            "1..=64",
-        )?;
-        in_range(
-            "ball_radius_m",
-            self.ball_radius_m,
-            0.005,
-            0.028,
-            false,
-            "in [0.005, 0.028] m (the tray is 58 mm wide inside)",
-        )?;
-        in_range(
-            "ball_mass_kg",
-            self.ball_mass_kg,
-            0.0,
-            1.0,
-            true,
-            "in (0, 1] kg",
-        )?;
-        in_range(
-            "ball_friction",
-            self.ball_friction,
-            0.0,
-            2.0,
-            false,
-            "in [0, 2]",
-        )?;
-        in_range(
-            "ball_restitution",
-            self.ball_restitution,
-            0.0,
-            1.0,
-            false,
-            "in [0, 1]",
-        )?;
-        check_place("cup_floor_center_m", self.cup_floor_center_m, 0.5)?;
-        in_range(
-            "cup_inner_radius_m",
-            self.cup_inner_radius_m,
-            0.0,
-            0.2,
-            true,
-            "in (ball radius, 0.2] m",
-        )?;
-        if self.cup_inner_radius_m <= self.ball_radius_m {
-            return Err(SimError::Parameter {
-                name: "cup_inner_radius_m",
-                value: self.cup_inner_radius_m,
-                expected: "larger than the ball radius",
-            });
-        }
-        in_range(
-            "cup_height_m",
-            self.cup_height_m,
-            0.0,
-            0.3,
-            true,
-            "in (0, 0.3] m",
-        )?;
-        check_place("obstacle_center_m", self.obstacle_center_m, 1.0)?;
-        for h in self.obstacle_half_extents_m {
-            in_range(
-                "obstacle_half_extents_m",
-                h,
-                0.0,
-                0.3,
-                true,
-                "each in (0, 0.3] m",
-            )?;
-        }
-        for k in self.stiffness_nm_per_rad {
-            in_range(
-                "stiffness_nm_per_rad",
-                k,
-                0.0,
-                1e6,
-                true,
-                "each in (0, 1e6] N m/rad",
-            )?;
-        }
-        for d in self.damping_nms_per_rad {
-            in_range(
-                "damping_nms_per_rad",
-                d,
-                0.0,
-                1e5,
-                false,
-                "each in [0, 1e5] N m s/rad",
-            )?;
-        }
-        Ok(())
-    }
 }
 
 /// rapier (f32, glam) pose to ours (f64, nalgebra): the one place this conversion happens.
@@ -322,6 +139,187 @@ pub struct Scene {
 
 const TABLE_HALF_EXTENTS_M: [f64; 3] = [1.2, 1.2, 0.02];
 
+/// A world without bodies: gravity along -z, the fixed time step and solver iterations.
+fn empty_world(params: &SceneParams) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::new(0.0, 0.0, -9.81);
+    world.integration_parameters.dt = params.dt_secs as Real;
+    world.integration_parameters.num_solver_iterations = params.solver_iterations;
+    world
+}
+
+/// Inserts the arm of `robot_desc` (checked as `chain`) as a multibody with its root fixed,
+/// self-contacts off and its 7 joints motorised; returns the joints' handles and the tray's
+/// body.
+fn insert_arm(
+    world: &mut PhysicsWorld,
+    robot_desc: &urdf_rs::Robot,
+    chain: &SerialChain,
+    params: &SceneParams,
+) -> Result<([MultibodyJointHandle; DOF], RigidBodyHandle), SimError> {
+    let options = UrdfLoaderOptions {
+        make_roots_fixed: true,
+        // Keep every link (spoon_bowl_center has an inertial anyway): names stay 1:1.
+        squeeze_empty_fixed_links: false,
+        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+        ..Default::default()
+    };
+    let urdf_robot = UrdfRobot::from_robot(robot_desc, options, std::path::Path::new("."));
+    let link_names: Vec<String> = urdf_robot
+        .links
+        .iter()
+        .map(|l| {
+            robot_desc
+                .links
+                .get(l.urdf_link_index)
+                .map(|x| x.name.clone())
+                .unwrap_or_default()
+        })
+        .collect();
+    let joint_names: Vec<String> = urdf_robot
+        .joints
+        .iter()
+        .map(|j| {
+            robot_desc
+                .joints
+                .get(j.source_urdf_joint_index())
+                .map(|x| x.name.clone())
+                .unwrap_or_default()
+        })
+        .collect();
+    let handles = urdf_robot.insert_using_multibody_joints(
+        &mut world.bodies,
+        &mut world.colliders,
+        &mut world.multibody_joints,
+        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+    );
+    let joints = motorise_joints(world, &handles, &joint_names, chain, params)?;
+    let bowl_body = link_names
+        .iter()
+        .position(|n| n == robot::BOWL_FRAME)
+        .and_then(|i| handles.links.get(i))
+        .map(|l| l.body)
+        .ok_or_else(|| SimError::MissingInRapier {
+            what: "link",
+            name: robot::BOWL_FRAME.to_string(),
+        })?;
+    Ok((joints, bowl_body))
+}
+
+/// The multibody joints of panda_joint1..7 (`joint_names` are the URDF names of `handles`'
+/// joints), each given a force-based position motor on its angle (target 0 until
+/// [`Scene::set_joint_targets`]; the URDF effort limit as its largest torque).
+fn motorise_joints(
+    world: &mut PhysicsWorld,
+    handles: &UrdfRobotHandles<Option<MultibodyJointHandle>>,
+    joint_names: &[String],
+    chain: &SerialChain,
+    params: &SceneParams,
+) -> Result<[MultibodyJointHandle; DOF], SimError> {
+    let limits = chain.limits();
+    let mut joints = Vec::with_capacity(DOF);
+    for (k, name) in robot::PANDA_JOINTS.iter().enumerate() {
+        let missing = || SimError::MissingInRapier {
+            what: "multibody joint",
+            name: name.to_string(),
+        };
+        let handle = joint_names
+            .iter()
+            .position(|n| n == name)
+            .and_then(|i| handles.joints.get(i))
+            .and_then(|h| h.joint)
+            .ok_or_else(missing)?;
+        let (mb, link_id) = world.multibody_joints.get_mut(handle).ok_or_else(missing)?;
+        let effort = limits.get(k).map_or(0.0, |l| l.effort_nm);
+        if let Some(link) = mb.link_mut(link_id) {
+            link.joint
+                .data
+                .set_motor_model(JointAxis::AngX, MotorModel::ForceBased)
+                .set_motor_position(
+                    JointAxis::AngX,
+                    0.0,
+                    params.stiffness_nm_per_rad[k] as Real,
+                    params.damping_nms_per_rad[k] as Real,
+                )
+                .set_motor_max_force(JointAxis::AngX, effort as Real);
+        }
+        joints.push(handle);
+    }
+    joints.try_into().map_err(|_| SimError::MissingInRapier {
+        what: "set of 7 joints",
+        name: "panda_joint1..7".to_string(),
+    })
+}
+
+/// The table: a fixed box whose top surface is the plane z = 0.
+fn insert_table(world: &mut PhysicsWorld) {
+    let [tx, ty, tz] = TABLE_HALF_EXTENTS_M;
+    world.insert(
+        RigidBodyBuilder::fixed().translation(Vector::new(0.3, 0.0, -tz as Real)),
+        ColliderBuilder::cuboid(tx as Real, ty as Real, tz as Real).friction(0.7),
+    );
+}
+
+/// The cup: a floor plate plus 16 wall staves around a circle, all fixed.
+fn insert_cup(world: &mut PhysicsWorld, params: &SceneParams) {
+    let c = Vector3::from(params.cup_floor_center_m);
+    let wall = 0.005;
+    let floor_half = 0.005;
+    world.insert(
+        RigidBodyBuilder::fixed()
+            .translation(vector_to_rapier(c - Vector3::new(0.0, 0.0, floor_half))),
+        ColliderBuilder::cylinder(
+            floor_half as Real,
+            (params.cup_inner_radius_m + wall) as Real,
+        )
+        .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
+        .friction(0.7),
+    );
+    let n_staves = 16;
+    let r_mid = params.cup_inner_radius_m + 0.5 * wall;
+    let stave_half_width = r_mid * (std::f64::consts::PI / n_staves as f64).tan() + 0.5 * wall;
+    for i in 0..n_staves {
+        let a = 2.0 * std::f64::consts::PI * i as f64 / n_staves as f64;
+        let centre = c + Vector3::new(r_mid * a.cos(), r_mid * a.sin(), 0.5 * params.cup_height_m);
+        world.insert(
+            RigidBodyBuilder::fixed()
+                .translation(vector_to_rapier(centre))
+                .rotation(Vector::new(0.0, 0.0, a as Real)),
+            ColliderBuilder::cuboid(
+                (0.5 * wall) as Real,
+                stave_half_width as Real,
+                (0.5 * params.cup_height_m) as Real,
+            ),
+        );
+    }
+}
+
+/// The obstacle: a fixed box.
+fn insert_obstacle(world: &mut PhysicsWorld, params: &SceneParams) {
+    let [hx, hy, hz] = params.obstacle_half_extents_m;
+    world.insert(
+        RigidBodyBuilder::fixed()
+            .translation(vector_to_rapier(Vector3::from(params.obstacle_center_m))),
+        ColliderBuilder::cuboid(hx as Real, hy as Real, hz as Real),
+    );
+}
+
+/// The ball (CCD on, never sleeping), parked on the table until
+/// [`Scene::set_initial_configuration`] puts it in the tray.
+fn insert_ball(world: &mut PhysicsWorld, params: &SceneParams) -> RigidBodyHandle {
+    let (ball, _) = world.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(0.3, 0.6, params.ball_radius_m as Real))
+            .ccd_enabled(true)
+            .can_sleep(false),
+        ColliderBuilder::ball(params.ball_radius_m as Real)
+            .mass(params.ball_mass_kg as Real)
+            .friction(params.ball_friction as Real)
+            .restitution(params.ball_restitution as Real),
+    );
+    ball
+}
+
 impl Scene {
     /// The scene with the embedded `urdf/panda_spoon.urdf`, arm at all-zero joint angles
     /// (call [`Self::set_initial_configuration`] before stepping).
@@ -341,16 +339,11 @@ impl Scene {
         })
     }
 
-    /// The scene with the robot from URDF text (must contain the Panda chain and spoon frame).
+    /// The scene with the robot from URDF text (must contain the Panda chain and spoon frame):
+    /// the arm first, then the table, the cup, the obstacle and the ball (rapier's handles, and
+    /// so the bits of every step, follow this order).
     pub fn from_urdf_str(urdf: &str, params: &SceneParams) -> Result<Self, SimError> {
         params.check()?;
-        let options = UrdfLoaderOptions {
-            make_roots_fixed: true,
-            // Keep every link (spoon_bowl_center has an inertial anyway): names stay 1:1.
-            squeeze_empty_fixed_links: false,
-            rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
-            ..Default::default()
-        };
         // Parse and validate with our own loader first: rapier3d-urdf indexes links by name and
         // would panic on a joint naming a missing link.
         let robot_desc = urdf_rs::read_from_string(urdf).map_err(|e| {
@@ -364,147 +357,12 @@ impl Scene {
             robot::BOWL_FRAME,
             &robot::PANDA_JOINTS,
         )?;
-        let urdf_robot = UrdfRobot::from_robot(&robot_desc, options, std::path::Path::new("."));
-        let link_names: Vec<String> = urdf_robot
-            .links
-            .iter()
-            .map(|l| {
-                robot_desc
-                    .links
-                    .get(l.urdf_link_index)
-                    .map(|x| x.name.clone())
-                    .unwrap_or_default()
-            })
-            .collect();
-        let joint_names: Vec<String> = urdf_robot
-            .joints
-            .iter()
-            .map(|j| {
-                robot_desc
-                    .joints
-                    .get(j.source_urdf_joint_index())
-                    .map(|x| x.name.clone())
-                    .unwrap_or_default()
-            })
-            .collect();
-
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -9.81);
-        world.integration_parameters.dt = params.dt_secs as Real;
-        world.integration_parameters.num_solver_iterations = params.solver_iterations;
-
-        let handles = urdf_robot.insert_using_multibody_joints(
-            &mut world.bodies,
-            &mut world.colliders,
-            &mut world.multibody_joints,
-            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-        );
-        let mut joints = Vec::with_capacity(DOF);
-        for (k, name) in robot::PANDA_JOINTS.iter().enumerate() {
-            let handle = joint_names
-                .iter()
-                .position(|n| n == name)
-                .and_then(|i| handles.joints.get(i))
-                .and_then(|h| h.joint)
-                .ok_or_else(|| SimError::MissingInRapier {
-                    what: "multibody joint",
-                    name: name.to_string(),
-                })?;
-            let (mb, link_id) = world.multibody_joints.get_mut(handle).ok_or_else(|| {
-                SimError::MissingInRapier {
-                    what: "multibody joint",
-                    name: name.to_string(),
-                }
-            })?;
-            let limits = chain.limits();
-            let effort = limits.get(k).map_or(0.0, |l| l.effort_nm);
-            if let Some(link) = mb.link_mut(link_id) {
-                link.joint
-                    .data
-                    .set_motor_model(JointAxis::AngX, MotorModel::ForceBased)
-                    .set_motor_position(
-                        JointAxis::AngX,
-                        0.0,
-                        params.stiffness_nm_per_rad[k] as Real,
-                        params.damping_nms_per_rad[k] as Real,
-                    )
-                    .set_motor_max_force(JointAxis::AngX, effort as Real);
-            }
-            joints.push(handle);
-        }
-        let joints: [MultibodyJointHandle; DOF] =
-            joints.try_into().map_err(|_| SimError::MissingInRapier {
-                what: "set of 7 joints",
-                name: "panda_joint1..7".to_string(),
-            })?;
-        let bowl_body = link_names
-            .iter()
-            .position(|n| n == robot::BOWL_FRAME)
-            .and_then(|i| handles.links.get(i))
-            .map(|l| l.body)
-            .ok_or_else(|| SimError::MissingInRapier {
-                what: "link",
-                name: robot::BOWL_FRAME.to_string(),
-            })?;
-
-        // Table: top surface at z = 0.
-        let [tx, ty, tz] = TABLE_HALF_EXTENTS_M;
-        world.insert(
-            RigidBodyBuilder::fixed().translation(Vector::new(0.3, 0.0, -tz as Real)),
-            ColliderBuilder::cuboid(tx as Real, ty as Real, tz as Real).friction(0.7),
-        );
-        // Cup: floor plate plus 16 wall staves around a circle.
-        let c = Vector3::from(params.cup_floor_center_m);
-        let wall = 0.005;
-        let floor_half = 0.005;
-        world.insert(
-            RigidBodyBuilder::fixed()
-                .translation(vector_to_rapier(c - Vector3::new(0.0, 0.0, floor_half))),
-            ColliderBuilder::cylinder(
-                floor_half as Real,
-                (params.cup_inner_radius_m + wall) as Real,
-            )
-            .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
-            .friction(0.7),
-        );
-        let n_staves = 16;
-        let r_mid = params.cup_inner_radius_m + 0.5 * wall;
-        let stave_half_width = r_mid * (std::f64::consts::PI / n_staves as f64).tan() + 0.5 * wall;
-        for i in 0..n_staves {
-            let a = 2.0 * std::f64::consts::PI * i as f64 / n_staves as f64;
-            let centre =
-                c + Vector3::new(r_mid * a.cos(), r_mid * a.sin(), 0.5 * params.cup_height_m);
-            world.insert(
-                RigidBodyBuilder::fixed()
-                    .translation(vector_to_rapier(centre))
-                    .rotation(Vector::new(0.0, 0.0, a as Real)),
-                ColliderBuilder::cuboid(
-                    (0.5 * wall) as Real,
-                    stave_half_width as Real,
-                    (0.5 * params.cup_height_m) as Real,
-                ),
-            );
-        }
-        // Obstacle box.
-        let [hx, hy, hz] = params.obstacle_half_extents_m;
-        world.insert(
-            RigidBodyBuilder::fixed()
-                .translation(vector_to_rapier(Vector3::from(params.obstacle_center_m))),
-            ColliderBuilder::cuboid(hx as Real, hy as Real, hz as Real),
-        );
-        // Ball, parked on the table until set_initial_configuration puts it in the tray.
-        let ball = world.insert(
-            RigidBodyBuilder::dynamic()
-                .translation(Vector::new(0.3, 0.6, params.ball_radius_m as Real))
-                .ccd_enabled(true)
-                .can_sleep(false),
-            ColliderBuilder::ball(params.ball_radius_m as Real)
-                .mass(params.ball_mass_kg as Real)
-                .friction(params.ball_friction as Real)
-                .restitution(params.ball_restitution as Real),
-        );
-        let ball = ball.0;
-
+        let mut world = empty_world(params);
+        let (joints, bowl_body) = insert_arm(&mut world, &robot_desc, &chain, params)?;
+        insert_table(&mut world);
+        insert_cup(&mut world, params);
+        insert_obstacle(&mut world, params);
+        let ball = insert_ball(&mut world, params);
         Ok(Self {
             world,
             chain,
@@ -512,7 +370,7 @@ impl Scene {
             bowl_body,
             ball,
             ball_radius_m: params.ball_radius_m,
-            cup_floor_center_m: c,
+            cup_floor_center_m: Vector3::from(params.cup_floor_center_m),
             cup_inner_radius_m: params.cup_inner_radius_m,
             cup_height_m: params.cup_height_m,
             targets_rad: [0.0; DOF],
@@ -741,43 +599,5 @@ mod tests {
         assert!((ours.translation.vector - Vector3::new(1.0, -2.0, 0.5)).norm() < 1e-6);
         assert!((ours.rotation.angle() - 0.5).abs() < 1e-6);
         assert!((ours.rotation.axis().unwrap().z - 1.0).abs() < 1e-6);
-    }
-
-    #[test]
-    fn params_are_validated() {
-        let bad = SceneParams {
-            ball_radius_m: 0.04,
-            ..SceneParams::default()
-        };
-        assert!(matches!(
-            bad.check(),
-            Err(SimError::Parameter {
-                name: "ball_radius_m",
-                ..
-            })
-        ));
-        let bad = SceneParams {
-            dt_secs: 0.0,
-            ..SceneParams::default()
-        };
-        assert!(matches!(
-            bad.check(),
-            Err(SimError::Parameter {
-                name: "dt_secs",
-                ..
-            })
-        ));
-        let bad = SceneParams {
-            cup_floor_center_m: [3.0, 0.0, 0.0],
-            ..SceneParams::default()
-        };
-        assert!(matches!(
-            bad.check(),
-            Err(SimError::Position {
-                name: "cup_floor_center_m",
-                ..
-            })
-        ));
-        assert!(SceneParams::default().check().is_ok());
     }
 }

@@ -20,9 +20,9 @@
 //! Everything is sequential and uses one [`Scene`]: the same inputs give the same bits; any
 //! randomness belongs to the policy closure.
 
-use super::demo::{Phase, Sample};
 use super::{Scene, SceneParams, SimError};
 use ilirl_robot::control::lqr::{Component, JointLqr, LqrParams};
+use ilirl_robot::episode::{Phase, Sample};
 use ilirl_robot::{DOF, JointLimits, tilt_rad};
 
 /// Tolerance of the measured-angle limit check, rad (the motors overshoot a clamped

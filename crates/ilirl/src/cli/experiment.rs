@@ -1,11 +1,14 @@
 //! `ilirl experiment`: one environment, several strategies, many seeds.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 
+use super::paper::write_part;
 use super::{parse_learner_start, progress, with_threads};
-use crate::experiment::recording;
+use crate::experiment::rerun_log;
+use crate::experiment::run::ExperimentResult;
+use crate::experiment::shard::{self, Fingerprint, Part, Shard};
 use crate::experiment::summary::{ExperimentSummary, Summary, summarise};
 use crate::experiment::{ExperimentParams, run};
 use ilirl_core::teach::LearnerStart;
@@ -57,11 +60,16 @@ pub struct ExperimentArgs {
     /// Write a Rerun recording here (.rrd): maps, curricula, curves per strategy and seed.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Run only shard K of N of the seeds (see `ilirl paper --help`); --summary then writes
+    /// a part for `ilirl merge`, and no table is printed.
+    #[arg(long, value_parser = Shard::parse)]
+    shard: Option<Shard>,
 }
 
 impl ExperimentArgs {
     pub fn run(self) -> anyhow::Result<()> {
-        let experiment = ExperimentParams {
+        let keep_weights = self.out.is_some();
+        let params = ExperimentParams {
             env: self.env,
             strategies: self.strategies,
             seeds: self.seeds,
@@ -71,61 +79,119 @@ impl ExperimentArgs {
             mc_rollouts: self.mc_rollouts,
             tol: self.tol,
             learner_start: self.learner_start,
-            keep_weights: self.out.is_some(),
+            keep_weights,
+        };
+        let whole = params.clone().check()?;
+        let properties = format!("{whole:?}");
+        let experiment = shard::restrict(whole, self.shard);
+        if let Some(s) = self.shard {
+            eprintln!("{}", s.describe(experiment.seeds));
         }
-        .check()?;
         let started = std::time::Instant::now();
         let bar = progress::bar(experiment.n_runs(), experiment.env.name());
         let result = with_threads(self.threads, || run(&experiment, &|| bar.inc(1)))??;
         bar.finish_and_clear();
-        let summary = summarise(&result);
-        out!("{}", render(&summary))?;
         eprintln!(
             "{} training runs in {:.2} s",
             experiment.n_runs(),
             started.elapsed().as_secs_f64()
         );
-        let doc = Summary {
-            ilirl_version: env!("CARGO_PKG_VERSION"),
-            seed: experiment.seed,
-            seeds: experiment.seeds,
-            experiments: vec![summary],
-        };
-        if let Some(path) = &self.out {
-            let (_, label) = recording::prefix_and_label(&experiment);
-            let layout = [recording::layout_entry(
-                &experiment,
-                String::new(),
-                label.clone(),
-            )];
-            let id = format!(
-                "ilirl-experiment-{}-seed{}-{}",
-                experiment.env.name(),
-                experiment.seed,
-                experiment.seeds
-            );
-            let recorder = Recorder::create(
-                path,
-                &id,
-                &format!("ilirl experiment: {label}"),
-                blueprint(&layout),
-            )?;
-            recorder.log_properties("experiment", experiment.seed, &format!("{experiment:?}"))?;
-            recording::record_experiment(&recorder, "", &label, &result, &doc.experiments[0])?;
-            recorder.log_tables(&render(&doc.experiments[0]))?;
-            recorder.finish()?;
-            eprintln!(
-                "recording written to {} (open it with: rerun {})",
-                path.display(),
-                path.display()
-            );
+        match self.shard {
+            None => report(
+                &properties,
+                &result,
+                self.out.as_deref(),
+                self.summary.as_deref(),
+            ),
+            Some(s) => {
+                if let Some(path) = &self.out {
+                    record(&properties, &result, &summarise(&result), path, Some(s))?;
+                }
+                if let Some(path) = &self.summary {
+                    let mut f = Fingerprint::new(
+                        "experiment",
+                        experiment.seed,
+                        experiment.seeds,
+                        s.count,
+                        keep_weights,
+                        std::slice::from_ref(&params),
+                    );
+                    f.properties = properties;
+                    write_part(path, &Part::new(f, s, std::slice::from_ref(&result)))?;
+                }
+                Ok(())
+            }
         }
-        if let Some(path) = &self.summary {
-            atomic::write_bytes(path, &serde_json::to_vec_pretty(&doc)?)?;
-            eprintln!("summary written to {}", path.display());
-        }
-        Ok(())
     }
+}
+
+/// Print, record and summarise a whole experiment (`ilirl experiment` and `ilirl merge`);
+/// `properties` are the settings as logged into the recording.
+pub(crate) fn report(
+    properties: &str,
+    result: &ExperimentResult,
+    out: Option<&Path>,
+    summary_path: Option<&Path>,
+) -> anyhow::Result<()> {
+    let experiment = &result.experiment;
+    let summary = summarise(result);
+    out!("{}", render(&summary))?;
+    let doc = Summary {
+        ilirl_version: env!("CARGO_PKG_VERSION"),
+        seed: experiment.seed,
+        seeds: experiment.seeds,
+        experiments: vec![summary],
+    };
+    if let Some(path) = out {
+        record(properties, result, &doc.experiments[0], path, None)?;
+    }
+    if let Some(path) = summary_path {
+        atomic::write_bytes(path, &serde_json::to_vec_pretty(&doc)?)?;
+        eprintln!("summary written to {}", path.display());
+    }
+    Ok(())
+}
+
+/// The recording of one experiment at `path` (a shard's has its own recording id).
+fn record(
+    properties: &str,
+    result: &ExperimentResult,
+    summary: &ExperimentSummary,
+    path: &Path,
+    shard: Option<Shard>,
+) -> anyhow::Result<()> {
+    let experiment = &result.experiment;
+    let (_, label) = rerun_log::prefix_and_label(experiment);
+    let layout = [rerun_log::layout_entry(
+        experiment,
+        String::new(),
+        label.clone(),
+    )];
+    let mut id = format!(
+        "ilirl-experiment-{}-seed{}-{}",
+        experiment.env.name(),
+        experiment.seed,
+        experiment.seeds
+    );
+    if let Some(s) = shard {
+        id.push_str(&format!("-shard{}of{}", s.index, s.count));
+    }
+    let recorder = Recorder::create(
+        path,
+        &id,
+        &format!("ilirl experiment: {label}"),
+        blueprint(&layout),
+    )?;
+    recorder.log_properties("experiment", experiment.seed, properties)?;
+    rerun_log::record_experiment(&recorder, "", &label, result, summary)?;
+    recorder.log_tables(&render(summary))?;
+    recorder.finish()?;
+    eprintln!(
+        "recording written to {} (open it with: rerun {})",
+        path.display(),
+        path.display()
+    );
+    Ok(())
 }
 
 /// A Markdown table of one experiment's final errors.

@@ -25,6 +25,7 @@ mod bench;
 mod check;
 mod experiment;
 mod mdp;
+mod merge;
 mod paper;
 mod progress;
 mod robot;
@@ -54,6 +55,7 @@ enum Command {
     Mdp(mdp::MdpCommand),
     Bench(bench::BenchArgs),
     Check(check::CheckArgs),
+    Merge(merge::MergeArgs),
     Simulate(simulate::SimulateArgs),
     Robot(robot::RobotArgs),
 }
@@ -82,6 +84,7 @@ impl Cli {
             Some(Command::Mdp(a)) => a.run().map(|()| ok),
             Some(Command::Bench(a)) => a.run().map(|()| ok),
             Some(Command::Check(a)) => a.run(),
+            Some(Command::Merge(a)) => a.run().map(|()| ok),
             Some(Command::Simulate(a)) => a.run().map(|()| ok),
             Some(Command::Robot(a)) => a.run().map(|()| ok),
         }

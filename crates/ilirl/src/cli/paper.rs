@@ -1,14 +1,16 @@
 //! `ilirl paper`: every table of the paper.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Args;
 
 use super::{parse_learner_start, progress, with_threads};
 use crate::experiment::paper::{PaperParams, render_tables};
-use crate::experiment::summary::{Summary, summarise};
-use crate::experiment::{Experiment, ExperimentParams, recording, run};
+use crate::experiment::run::ExperimentResult;
+use crate::experiment::shard::{self, Fingerprint, Part, Shard};
+use crate::experiment::summary::{ExperimentSummary, Summary, summarise};
+use crate::experiment::{Experiment, ExperimentParams, rerun_log, run};
 use ilirl_core::teach::LearnerStart;
 use ilirl_io::atomic;
 use ilirl_record::Recorder;
@@ -52,6 +54,11 @@ pub struct PaperArgs {
     /// Write a Rerun recording of every experiment here (.rrd), one tab per experiment.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Run only shard K of N of the seeds (0 <= K < N; shard K runs seed indices
+    /// floor(K S / N) .. floor((K+1) S / N) - 1 of S); --summary then writes a part for
+    /// `ilirl merge` instead of the summary, and no tables are printed.
+    #[arg(long, value_parser = Shard::parse)]
+    shard: Option<Shard>,
 }
 
 impl Default for PaperArgs {
@@ -68,6 +75,7 @@ impl Default for PaperArgs {
             threads: None,
             summary: None,
             out: None,
+            shard: None,
         }
     }
 }
@@ -91,62 +99,143 @@ impl PaperArgs {
             envs: self.envs,
             tol: self.tol,
         };
-        let experiments: Vec<Experiment> = params
+        let keep_weights = self.out.is_some();
+        let unchecked: Vec<ExperimentParams> = params
             .experiments()
             .into_iter()
-            .map(|e| {
-                ExperimentParams {
-                    keep_weights: self.out.is_some(),
-                    ..e
-                }
-                .check()
-            })
+            .map(|e| ExperimentParams { keep_weights, ..e })
+            .collect();
+        let experiments: Vec<Experiment> = unchecked
+            .iter()
+            .map(|e| e.clone().check().map(|e| shard::restrict(e, self.shard)))
             .collect::<anyhow::Result<_>>()
             .context("paper settings")?;
         if experiments.is_empty() {
             anyhow::bail!("--envs selects no experiment; use grid1, grid2, grid3, hanoi");
         }
+        let report = PaperReport {
+            properties: format!("{params:?}"),
+            seed: params.seed,
+            seeds: params.seeds,
+            learner_start: params.learner_start,
+        };
+        let fingerprint = self.shard.map(|s| {
+            let mut f = Fingerprint::new(
+                "paper",
+                params.seed,
+                params.seeds,
+                s.count,
+                keep_weights,
+                &unchecked,
+            );
+            f.properties = report.properties.clone();
+            f
+        });
+        if let Some(s) = self.shard {
+            eprintln!("{}", s.describe(params.seeds));
+        }
         let total: usize = experiments.iter().map(Experiment::n_runs).sum();
         let started = std::time::Instant::now();
         let bar = progress::bar(total, "paper");
         let recorder = match &self.out {
-            Some(path) => {
-                let layout: Vec<_> = experiments
-                    .iter()
-                    .map(|e| {
-                        let (prefix, label) = recording::prefix_and_label(e);
-                        recording::layout_entry(e, prefix, label)
-                    })
-                    .collect();
-                let id = format!(
-                    "ilirl-paper-seed{}-{}-{:?}",
-                    params.seed, params.seeds, params.learner_start
-                );
-                let r =
-                    Recorder::create(path, &id, "ilirl paper: every table", blueprint(&layout))?;
-                r.log_properties("paper", params.seed, &format!("{params:?}"))?;
-                Some(r)
-            }
+            Some(path) => Some(report.recorder(path, &experiments, self.shard)?),
             None => None,
         };
         let mut summaries = Vec::new();
+        let mut results = Vec::new();
         let mut timings = Vec::new();
         for e in &experiments {
             let t = std::time::Instant::now();
             let result = with_threads(self.threads, || run(e, &|| bar.inc(1)))??;
-            let summary = summarise(&result);
-            if let Some(r) = &recorder {
-                let (prefix, label) = recording::prefix_and_label(e);
-                recording::record_experiment(r, &prefix, &label, &result, &summary)?;
+            summaries.push(report.record(recorder.as_ref(), &result)?);
+            if fingerprint.is_some() {
+                results.push(result);
             }
-            summaries.push(summary);
             timings.push((e.env.name(), e.variant.label(), t.elapsed().as_secs_f64()));
         }
         bar.finish_and_clear();
         let tables = render_tables(&summaries);
-        out!("{tables}")?;
-        if let (Some(r), Some(path)) = (recorder, &self.out) {
-            r.log_tables(&tables)?;
+        if self.shard.is_none() {
+            out!("{tables}")?;
+        }
+        report.finish(recorder, self.out.as_deref(), &tables)?;
+        for (env, variant, secs) in &timings {
+            eprintln!("  {env:6} {variant:40} {secs:7.2} s");
+        }
+        eprintln!(
+            "{total} training runs ({} seeds) in {:.2} s on {} threads",
+            experiments.first().map_or(0, |e| e.seed_range.len()),
+            started.elapsed().as_secs_f64(),
+            self.threads.unwrap_or_else(rayon::current_num_threads)
+        );
+        match (&self.summary, fingerprint, self.shard) {
+            (Some(path), Some(f), Some(s)) => write_part(path, &Part::new(f, s, &results)),
+            (Some(path), _, _) => report.write_summary(path, summaries),
+            (None, _, _) => Ok(()),
+        }
+    }
+}
+
+/// What the paper run's outputs (tables, recording, summary) need besides the results: shared
+/// by `ilirl paper` and `ilirl merge`, so that a merged sweep writes the same bytes.
+pub(crate) struct PaperReport {
+    /// The settings as logged into the recording.
+    pub properties: String,
+    pub seed: u64,
+    pub seeds: usize,
+    pub learner_start: LearnerStart,
+}
+
+impl PaperReport {
+    /// A recording at `path` laid out for `experiments`.
+    pub fn recorder(
+        &self,
+        path: &Path,
+        experiments: &[Experiment],
+        shard: Option<Shard>,
+    ) -> anyhow::Result<Recorder> {
+        let layout: Vec<_> = experiments
+            .iter()
+            .map(|e| {
+                let (prefix, label) = rerun_log::prefix_and_label(e);
+                rerun_log::layout_entry(e, prefix, label)
+            })
+            .collect();
+        let mut id = format!(
+            "ilirl-paper-seed{}-{}-{:?}",
+            self.seed, self.seeds, self.learner_start
+        );
+        if let Some(s) = shard {
+            id.push_str(&format!("-shard{}of{}", s.index, s.count));
+        }
+        let r = Recorder::create(path, &id, "ilirl paper: every table", blueprint(&layout))?;
+        r.log_properties("paper", self.seed, &self.properties)?;
+        Ok(r)
+    }
+
+    /// Summarise one experiment and log it to the recording, if any.
+    pub fn record(
+        &self,
+        recorder: Option<&Recorder>,
+        result: &ExperimentResult,
+    ) -> anyhow::Result<ExperimentSummary> {
+        let summary = summarise(result);
+        if let Some(r) = recorder {
+            let (prefix, label) = rerun_log::prefix_and_label(&result.experiment);
+            rerun_log::record_experiment(r, &prefix, &label, result, &summary)?;
+        }
+        Ok(summary)
+    }
+
+    /// Log the tables and close the recording.
+    pub fn finish(
+        &self,
+        recorder: Option<Recorder>,
+        path: Option<&Path>,
+        tables: &str,
+    ) -> anyhow::Result<()> {
+        if let (Some(r), Some(path)) = (recorder, path) {
+            r.log_tables(tables)?;
             r.finish()?;
             eprintln!(
                 "recording written to {} (open it with: rerun {})",
@@ -154,25 +243,35 @@ impl PaperArgs {
                 path.display()
             );
         }
-        for (env, variant, secs) in &timings {
-            eprintln!("  {env:6} {variant:40} {secs:7.2} s");
-        }
-        eprintln!(
-            "{total} training runs ({} seeds) in {:.2} s on {} threads",
-            params.seeds,
-            started.elapsed().as_secs_f64(),
-            self.threads.unwrap_or_else(rayon::current_num_threads)
-        );
-        if let Some(path) = &self.summary {
-            let doc = Summary {
-                ilirl_version: env!("CARGO_PKG_VERSION"),
-                seed: params.seed,
-                seeds: params.seeds,
-                experiments: summaries,
-            };
-            atomic::write_bytes(path, &serde_json::to_vec_pretty(&doc)?)?;
-            eprintln!("summary written to {}", path.display());
-        }
         Ok(())
     }
+
+    /// The summary JSON of the whole sweep.
+    pub fn write_summary(
+        &self,
+        path: &Path,
+        summaries: Vec<ExperimentSummary>,
+    ) -> anyhow::Result<()> {
+        let doc = Summary {
+            ilirl_version: env!("CARGO_PKG_VERSION"),
+            seed: self.seed,
+            seeds: self.seeds,
+            experiments: summaries,
+        };
+        atomic::write_bytes(path, &serde_json::to_vec_pretty(&doc)?)?;
+        eprintln!("summary written to {}", path.display());
+        Ok(())
+    }
+}
+
+/// Write a shard's part (atomically).
+pub(crate) fn write_part(path: &Path, part: &Part) -> anyhow::Result<()> {
+    atomic::write_bytes(path, &serde_json::to_vec(part)?)?;
+    eprintln!(
+        "part {}/{} written to {} (join the parts with: ilirl merge PART.json ...)",
+        part.shard,
+        part.fingerprint.shards,
+        path.display()
+    );
+    Ok(())
 }

@@ -5,10 +5,10 @@ use std::time::Instant;
 
 use clap::Args;
 
-use crate::robotics::recordings;
+use crate::robot_experiment::demos::{self, SessionSummary};
 use anyhow::Context;
 use ilirl_sim::SceneParams;
-use ilirl_sim::demo::{DemoParams, EpisodeKind, record_session_with};
+use ilirl_sim::demo::{DemoParams, EpisodeKind, Session, record_session_with};
 
 /// Simulate the robot experiment's recordings: exploration episodes (spoon horizontal, no
 /// task) and scripted demonstrations that carry the ball around the obstacle and tip it into
@@ -53,11 +53,7 @@ impl SimulateArgs {
         };
         let scene = SceneParams::default();
         let start = Instant::now();
-        let urdf = match &self.urdf {
-            Some(path) => std::fs::read_to_string(path)
-                .with_context(|| format!("reading URDF file {}", path.display()))?,
-            None => ilirl_robot::PANDA_SPOON_URDF.to_string(),
-        };
+        let urdf = self.urdf_text()?;
         let session = super::with_threads(self.threads, || {
             record_session_with(&urdf, &scene, &params, self.seed)
         })?
@@ -65,89 +61,15 @@ impl SimulateArgs {
             Some(path) => format!("URDF file {}", path.display()),
             None => "the embedded URDF".to_string(),
         })?;
-        let wall = start.elapsed().as_secs_f64();
-        let c = session.counts();
-        let simulated: f64 = session
-            .episodes
-            .iter()
-            .map(|e| e.samples.last().map_or(0.0, |s| s.t_secs))
-            .sum();
-        outln!(
-            "simulated {} explorations and {} demonstrations: {:.0} s of robot time in {:.1} s \
-             ({} samples)",
-            c.explorations,
-            c.demonstrations,
-            simulated,
-            wall,
-            c.samples
-        )?;
-        outln!(
-            "ball in cup: {}/{} demonstrations; dropped in transit: {}; out of joint limits: {}; \
-             transit tilt >= 10 deg: {} (largest {:.2} deg); smallest planned clearance {:.3} m; \
-             largest tracking error {:.4} rad; plans redone because the arm could not follow: {}",
-            c.in_cup,
-            c.demonstrations,
-            c.dropped_in_transit,
-            c.out_of_limits,
-            c.tilted_over_10_deg,
-            c.max_transit_tilt_deg,
-            c.min_clearance_m,
-            c.max_tracking_error_rad,
-            c.replans
-        )?;
-        for e in session.demonstrations() {
-            if !e.ball_in_cup || e.dropped_in_transit {
-                let last = e.samples.last().map(|s| s.ball.translation.vector);
-                outln!(
-                    "  demonstration {} ({}): in cup {}, dropped {}, ball at {:?}",
-                    e.id,
-                    e.route.map_or("-", |r| r.as_str()),
-                    e.ball_in_cup,
-                    e.dropped_in_transit,
-                    last.map(|p| [p.x, p.y, p.z])
-                )?;
-            }
-        }
-        for e in session
-            .episodes
-            .iter()
-            .filter(|e| e.kind == EpisodeKind::Exploration)
-        {
-            if e.dropped_in_transit {
-                outln!("  exploration {} dropped the ball", e.id)?;
-            }
-        }
+        let wall_secs = start.elapsed().as_secs_f64();
+        print_counts(&session, wall_secs)?;
+        print_failures(&session)?;
         if let Some(path) = &self.summary {
-            let routes = |r: &str| {
-                session
-                    .demonstrations()
-                    .filter(|e| e.route.map(|x| x.as_str()) == Some(r))
-                    .count()
-            };
-            let json = serde_json::json!({
-                "seed": self.seed,
-                "demonstrations": c.demonstrations,
-                "explorations": c.explorations,
-                "ball_in_cup": c.in_cup,
-                "dropped_in_transit": c.dropped_in_transit,
-                "out_of_joint_limits": c.out_of_limits,
-                "transit_tilt_over_10_deg": c.tilted_over_10_deg,
-                "max_transit_tilt_deg": c.max_transit_tilt_deg,
-                "min_planned_clearance_m": c.min_clearance_m,
-                "max_tracking_error_rad": c.max_tracking_error_rad,
-                "replans": c.replans,
-                "samples": c.samples,
-                "simulated_secs": simulated,
-                "routes": {
-                    "over": routes("over"),
-                    "near-side": routes("near-side"),
-                    "far-side": routes("far-side"),
-                },
-            });
-            ilirl_io::atomic::write_bytes(path, serde_json::to_string_pretty(&json)?.as_bytes())?;
+            let summary = SessionSummary::new(&session, self.seed);
+            ilirl_io::atomic::write_bytes(path, &serde_json::to_vec_pretty(&summary)?)?;
         }
         let t = Instant::now();
-        recordings::write_mcap(&self.out, &session, self.seed)?;
+        demos::write_mcap(&self.out, &session, self.seed)?;
         outln!(
             "wrote {} ({} bytes) in {:.1} s",
             self.out.display(),
@@ -156,7 +78,7 @@ impl SimulateArgs {
         )?;
         if let Some(path) = &self.rrd {
             let t = Instant::now();
-            recordings::write_rrd(
+            demos::write_rrd(
                 path,
                 &urdf,
                 &session,
@@ -172,6 +94,15 @@ impl SimulateArgs {
             )?;
         }
         Ok(())
+    }
+
+    /// The URDF's text: `--urdf`'s file, or the embedded one.
+    fn urdf_text(&self) -> anyhow::Result<String> {
+        Ok(match &self.urdf {
+            Some(path) => std::fs::read_to_string(path)
+                .with_context(|| format!("reading URDF file {}", path.display()))?,
+            None => ilirl_robot::PANDA_SPOON_URDF.to_string(),
+        })
     }
 
     fn command_line(&self) -> String {
@@ -190,4 +121,60 @@ impl SimulateArgs {
         }
         c
     }
+}
+
+/// The session's outcome counts: what was simulated, and how the demonstrations went.
+fn print_counts(session: &Session, wall_secs: f64) -> anyhow::Result<()> {
+    let c = session.counts();
+    outln!(
+        "simulated {} explorations and {} demonstrations: {:.0} s of robot time in {:.1} s \
+         ({} samples)",
+        c.explorations,
+        c.demonstrations,
+        demos::simulated_secs(session),
+        wall_secs,
+        c.samples
+    )?;
+    outln!(
+        "ball in cup: {}/{} demonstrations; dropped in transit: {}; out of joint limits: {}; \
+         transit tilt >= 10 deg: {} (largest {:.2} deg); smallest planned clearance {:.3} m; \
+         largest tracking error {:.4} rad; plans redone because the arm could not follow: {}",
+        c.in_cup,
+        c.demonstrations,
+        c.dropped_in_transit,
+        c.out_of_limits,
+        c.tilted_over_10_deg,
+        c.max_transit_tilt_deg,
+        c.min_clearance_m,
+        c.max_tracking_error_rad,
+        c.replans
+    )
+}
+
+/// One line per demonstration that missed the cup or dropped the ball, and per exploration
+/// that dropped it.
+fn print_failures(session: &Session) -> anyhow::Result<()> {
+    for e in session.demonstrations() {
+        if !e.ball_in_cup || e.dropped_in_transit {
+            let last = e.samples.last().map(|s| s.ball.translation.vector);
+            outln!(
+                "  demonstration {} ({}): in cup {}, dropped {}, ball at {:?}",
+                e.id,
+                e.route.map_or("-", |r| r.as_str()),
+                e.ball_in_cup,
+                e.dropped_in_transit,
+                last.map(|p| [p.x, p.y, p.z])
+            )?;
+        }
+    }
+    for e in session
+        .episodes
+        .iter()
+        .filter(|e| e.kind == EpisodeKind::Exploration)
+    {
+        if e.dropped_in_transit {
+            outln!("  exploration {} dropped the ball", e.id)?;
+        }
+    }
+    Ok(())
 }

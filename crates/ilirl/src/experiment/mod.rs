@@ -3,8 +3,9 @@
 //! are bit-identical at any thread count.
 
 pub mod paper;
-pub mod recording;
+pub mod rerun_log;
 pub mod run;
+pub mod shard;
 pub mod summary;
 
 pub use ilirl_core::env::EnvName;

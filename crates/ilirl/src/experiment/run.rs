@@ -118,6 +118,7 @@ impl ExperimentParams {
             },
             strategies,
             seeds: self.seeds,
+            seed_range: 0..self.seeds,
             seed: self.seed,
             train: TrainConfig {
                 soft_vi,
@@ -140,7 +141,10 @@ pub struct Experiment {
     pub env: EnvName,
     pub variant: Variant,
     pub strategies: Vec<Strategy>,
+    /// Seeds of the whole sweep.
     pub seeds: usize,
+    /// The seed indices this run trains (all of `0..seeds` unless it is a shard).
+    pub seed_range: std::ops::Range<usize>,
     pub seed: u64,
     pub train: TrainConfig,
 }
@@ -151,7 +155,7 @@ impl Experiment {
     }
     /// Training runs this experiment makes.
     pub fn n_runs(&self) -> usize {
-        self.seeds * self.strategies.len()
+        self.seed_range.len() * self.strategies.len()
     }
 }
 
@@ -196,7 +200,7 @@ pub fn run_on_task(
     tick: &(dyn Fn() + Sync),
 ) -> anyhow::Result<ExperimentResult> {
     let jobs: Vec<(usize, usize)> = (0..experiment.strategies.len())
-        .flat_map(|k| (0..experiment.seeds).map(move |i| (k, i)))
+        .flat_map(|k| experiment.seed_range.clone().map(move |i| (k, i)))
         .collect();
     let d = task.mdp.n_features();
     let histories: Vec<History> = jobs
@@ -231,7 +235,10 @@ pub fn run_on_task(
         .iter()
         .map(|&strategy| StrategyRuns {
             strategy,
-            histories: histories.by_ref().take(experiment.seeds).collect(),
+            histories: histories
+                .by_ref()
+                .take(experiment.seed_range.len())
+                .collect(),
         })
         .collect();
     Ok(ExperimentResult {

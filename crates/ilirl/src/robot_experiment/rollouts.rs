@@ -2,6 +2,8 @@
 //! the curriculum and with the anticurriculum teacher (the paper's video), and at the end of
 //! training, from the start configurations of several demonstrations.
 
+use std::time::Instant;
+
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -33,6 +35,19 @@ pub struct PolicyRollout {
     /// Demonstration (episode id) whose first configuration is the start.
     pub start_episode: u32,
     pub rollout: Rollout,
+}
+
+/// Every rollout of a run and what came of them.
+#[derive(Debug, Clone)]
+pub struct Rollouts {
+    /// The policies rolled out ([`policies`]).
+    pub specs: Vec<PolicySpec>,
+    /// Every policy from every start, policy-major.
+    pub rollouts: Vec<PolicyRollout>,
+    /// Outcome counts per policy, in `specs` order.
+    pub counts: Vec<RolloutCounts>,
+    /// Wall-clock seconds of planning and rolling out.
+    pub secs: f64,
 }
 
 /// Per-policy outcome counts.
@@ -159,4 +174,24 @@ pub fn counts(specs: &[PolicySpec], rollouts: &[PolicyRollout]) -> Vec<RolloutCo
             }
         })
         .collect()
+}
+
+/// The rollouts stage of the robot experiment: plan with seed 0's learned rewards
+/// ([`policies`]), roll every policy out from the demonstration starts ([`roll_out`], on the
+/// current rayon pool) and count the outcomes ([`counts`]).
+pub fn run(
+    run: &RobotRun,
+    scene: &SceneParams,
+    params: &RolloutParams,
+) -> anyhow::Result<Rollouts> {
+    let t = Instant::now();
+    let specs = policies(run)?;
+    let rollouts = roll_out(run, &specs, scene, params)?;
+    let counts = counts(&specs, &rollouts);
+    Ok(Rollouts {
+        specs,
+        rollouts,
+        counts,
+        secs: t.elapsed().as_secs_f64(),
+    })
 }

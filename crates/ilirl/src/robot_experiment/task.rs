@@ -1,6 +1,7 @@
-//! The robot's MDP (Appendix C): one state per mixture component, action j = "move to state
-//! j", available only towards adjacent states (deterministic), one-hot state features, the
-//! teacher's reward from the overlap towards the goal; demonstrations as state sequences.
+//! The robot task (Appendix C), built from the GMM and the demonstrations: the robot's MDP (one
+//! state per mixture component, action j = "move to state j", available only towards adjacent
+//! states (deterministic), one-hot state features, the teacher's reward from the overlap
+//! towards the goal) and the demonstrations as state sequences.
 
 use anyhow::{Context, bail};
 use ndarray::Array3;

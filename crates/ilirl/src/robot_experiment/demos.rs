@@ -1,6 +1,9 @@
-//! Between the simulator's episodes and MCAP files: stamps, metadata and joint order.
+//! The simulated demonstrations and free recordings as files: ROS 2 MCAP (stamps, metadata and
+//! joint order), a Rerun recording of the session, and the session's outcome summary.
 
 use std::path::Path;
+
+use serde::Serialize;
 
 use ilirl_io::mcap_ros2::{self, EpisodeKind, EpisodeMeta, JointSample, PoseSample, RecordingInfo};
 use ilirl_record::{Recorder, robot as record_robot};
@@ -98,63 +101,83 @@ pub fn write_rrd(
         record_robot::blueprint(),
     )?;
     rec.log_properties(command, seed, "{}")?;
-    record_robot::log_scene(&rec, scene)?;
+    record_robot::log_scene(&rec, &scene.workspace())?;
     record_robot::log_session(&rec, urdf, session, EPISODE_GAP_NS as f64 * 1e-9)?;
     rec.finish()
 }
 
-/// The state space seen from the tray: forward kinematics of each component mean, and the
-/// joint covariance pushed through the tray position's Jacobian.
-pub fn state_view(
-    run: &super::pipeline::RobotRun,
-    curricula: Vec<(String, Vec<usize>)>,
-) -> anyhow::Result<record_robot::StateView> {
-    let chain = ilirl_robot::panda_chain()?;
-    let d = &run.discretisation;
-    let tray = |q: &[f64]| -> anyhow::Result<nalgebra::Vector3<f64>> {
-        Ok(chain.tip_pose(q)?.translation.vector)
-    };
-    let mut tray_positions = Vec::new();
-    let mut tray_covariances = Vec::new();
-    for (mean, cov) in d.means.iter().zip(&d.covariances) {
-        let (pose, jacobian) = chain.tip_jacobian(mean)?;
-        let p = pose.translation.vector;
-        tray_positions.push([p.x, p.y, p.z]);
-        let jac = nalgebra::SMatrix::<f64, 3, 7>::from_fn(|i, j| jacobian[(i, j)]);
-        let sigma = nalgebra::SMatrix::<f64, 7, 7>::from_fn(|i, j| cov[i][j]);
-        let c = jac * sigma * jac.transpose();
-        tray_covariances.push([
-            [c[(0, 0)], c[(0, 1)], c[(0, 2)]],
-            [c[(1, 0)], c[(1, 1)], c[(1, 2)]],
-            [c[(2, 0)], c[(2, 1)], c[(2, 2)]],
-        ]);
-    }
-    let n = d.n_states();
-    let adjacent = (0..n)
-        .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
-        .filter(|&(i, j)| d.adjacent[i][j])
-        .collect();
-    let mut demo_paths = Vec::new();
-    for id in &run.robot.demo_episode_ids {
-        let Some(e) = run.episodes.iter().find(|e| e.id == *id) else {
-            continue;
+/// Robot time simulated in the session: the sum of the episodes' durations, seconds.
+pub fn simulated_secs(session: &Session) -> f64 {
+    session
+        .episodes
+        .iter()
+        .map(|e| e.samples.last().map_or(0.0, |s| s.t_secs))
+        .sum()
+}
+
+/// The outcome counts of a simulated session, as `ilirl simulate --summary` writes them.
+///
+/// Fields are in alphabetical order, the order of the JSON's keys.
+#[derive(Debug, Clone, Serialize)]
+pub struct SessionSummary {
+    /// Demonstrations that delivered the ball into the cup.
+    pub ball_in_cup: usize,
+    pub demonstrations: usize,
+    pub dropped_in_transit: usize,
+    pub explorations: usize,
+    pub max_tracking_error_rad: f64,
+    pub max_transit_tilt_deg: f64,
+    pub min_planned_clearance_m: f64,
+    pub out_of_joint_limits: usize,
+    /// Plans discarded because the arm could not follow them.
+    pub replans: usize,
+    pub routes: RouteCounts,
+    pub samples: usize,
+    pub seed: u64,
+    /// See [`simulated_secs`].
+    pub simulated_secs: f64,
+    pub transit_tilt_over_10_deg: usize,
+}
+
+/// Demonstrations per route around the obstacle (fields in the JSON's key order).
+#[derive(Debug, Clone, Serialize)]
+pub struct RouteCounts {
+    #[serde(rename = "far-side")]
+    pub far_side: usize,
+    #[serde(rename = "near-side")]
+    pub near_side: usize,
+    pub over: usize,
+}
+
+impl SessionSummary {
+    /// The summary of `session`, simulated with run seed `seed`.
+    pub fn new(session: &Session, seed: u64) -> Self {
+        let c = session.counts();
+        let routes = |r: &str| {
+            session
+                .demonstrations()
+                .filter(|e| e.route.map(|x| x.as_str()) == Some(r))
+                .count()
         };
-        // Every 4th sample is plenty for a path drawn at 1.5 mm.
-        let path = e
-            .states
-            .iter()
-            .step_by(4)
-            .map(|q| tray(q).map(|p| [p.x, p.y, p.z]))
-            .collect::<anyhow::Result<Vec<_>>>()?;
-        demo_paths.push((*id, path));
+        Self {
+            ball_in_cup: c.in_cup,
+            demonstrations: c.demonstrations,
+            dropped_in_transit: c.dropped_in_transit,
+            explorations: c.explorations,
+            max_tracking_error_rad: c.max_tracking_error_rad,
+            max_transit_tilt_deg: c.max_transit_tilt_deg,
+            min_planned_clearance_m: c.min_clearance_m,
+            out_of_joint_limits: c.out_of_limits,
+            replans: c.replans,
+            routes: RouteCounts {
+                far_side: routes("far-side"),
+                near_side: routes("near-side"),
+                over: routes("over"),
+            },
+            samples: c.samples,
+            seed,
+            simulated_secs: simulated_secs(session),
+            transit_tilt_over_10_deg: c.tilted_over_10_deg,
+        }
     }
-    Ok(record_robot::StateView {
-        tray_positions,
-        tray_covariances,
-        adjacent,
-        reward: d.reward.clone(),
-        goal: d.goal,
-        demo_paths,
-        curricula,
-    })
 }

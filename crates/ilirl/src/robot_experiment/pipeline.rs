@@ -16,8 +16,8 @@ use ilirl_robot::discretise::{self, Discretisation, DiscretiseParams};
 use ilirl_sim::SceneParams;
 use ilirl_sim::demo::{DemoParams, SessionCounts, record_session};
 
-use super::mdp::{RobotTask, robot_task};
-use super::recordings;
+use super::demos;
+use super::task::{RobotTask, robot_task};
 
 /// Samples used to fit the mixture: recordings are subsampled by a stride to about this many
 /// (the assignment, threshold and sequences still use every sample).
@@ -137,7 +137,7 @@ pub fn run(params: &RobotParams, tick: &(dyn Fn() + Sync)) -> anyhow::Result<Rob
         None => {
             let t = Instant::now();
             let session = record_session(&params.scene, &params.demo, params.seed)?;
-            recordings::write_mcap(&params.simulated_out, &session, params.seed)?;
+            demos::write_mcap(&params.simulated_out, &session, params.seed)?;
             timings.simulate_secs = t.elapsed().as_secs_f64();
             (params.simulated_out.clone(), Some(session.counts()))
         }

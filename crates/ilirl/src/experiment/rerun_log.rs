@@ -1,4 +1,4 @@
-//! From experiment results to recordings: hands `record` plain data (the task, histories,
+//! Experiment results to Rerun recordings: hands `ilirl_record` plain data (the task, histories,
 //! curves) under an entity prefix per experiment.
 
 use super::run::{Experiment, ExperimentResult};

@@ -1,0 +1,533 @@
+//! Seed sweeps split into shards and joined again, exactly.
+//!
+//! Shard `K/N` of a sweep of `S` seeds runs the seed indices `floor(K S / N) ..
+//! floor((K + 1) S / N)`: contiguous blocks whose sizes differ by at most one, covering every
+//! seed once. A seed index gets the same w0, random orders and rollouts in a shard as in an
+//! unsharded run (every random stream is named by the run seed and the seed index), so a
+//! shard's histories are the unsharded run's, bit for bit.
+//!
+//! A shard writes a [`Part`]: every per-seed curve and choice the summary, the tables and the
+//! recording are built from, plus a [`Fingerprint`] of the command. [`join`] checks that the
+//! parts are one sweep's, complete and without duplicates, rebuilds the per-seed histories in
+//! seed order and hands them to the same code as an unsharded run: the merged summary is
+//! byte-identical to the unsharded one by construction (a test and CI check it).
+//!
+//! Slurm (or any scheduler) places the shards; this module only splits and joins.
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use serde::{Deserialize, Serialize};
+
+use super::run::{Experiment, ExperimentParams, ExperimentResult, StrategyRuns};
+use ilirl_core::env::build_task;
+use ilirl_core::teach::{History, LearnerStart, Strategy};
+
+/// The format tag of a part file.
+pub const PART_FORMAT: &str = "ilirl-part/1";
+
+/// Shard `index` of `count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// `K/N` with `0 <= K < N`.
+    pub fn parse(text: &str) -> Result<Shard, String> {
+        let (k, n) = text
+            .split_once('/')
+            .ok_or_else(|| format!("expected K/N (e.g. 3/8), got {text:?}"))?;
+        let index: usize = k
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard number {k:?} is not a non-negative integer"))?;
+        let count: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard count {n:?} is not a positive integer"))?;
+        if count == 0 {
+            return Err("the shard count must be at least 1".into());
+        }
+        if index >= count {
+            return Err(format!(
+                "shard {index}/{count}: the shard number must be below the count (0..={})",
+                count - 1
+            ));
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// The seed indices this shard runs out of `seeds`.
+    pub fn seed_range(&self, seeds: usize) -> Range<usize> {
+        let at = |k: usize| (seeds as u128 * k as u128 / self.count as u128) as usize;
+        at(self.index)..at(self.index + 1)
+    }
+
+    /// `shard 3/8: seeds 75..99` (inclusive, as a person reads it).
+    pub fn describe(&self, seeds: usize) -> String {
+        let r = self.seed_range(seeds);
+        if r.is_empty() {
+            format!("shard {}/{}: no seeds", self.index, self.count)
+        } else {
+            format!(
+                "shard {}/{}: seeds {}..{}",
+                self.index,
+                self.count,
+                r.start,
+                r.end - 1
+            )
+        }
+    }
+}
+
+/// What identifies one sweep: parts with equal fingerprints can be joined.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fingerprint {
+    /// `experiment` or `paper`.
+    pub command: String,
+    pub ilirl_version: String,
+    /// The run seed.
+    pub seed: u64,
+    /// Seeds of the whole sweep.
+    pub seeds: usize,
+    /// Shards of the sweep.
+    pub shards: usize,
+    /// Whether the learned weights of seed index 0 are kept (for `--out`).
+    pub keep_weights: bool,
+    /// Every experiment's settings, in run order.
+    pub experiments: Vec<PartParams>,
+    /// The command's settings as an unsharded run logs them into its recording.
+    pub properties: String,
+}
+
+/// [`ExperimentParams`] as stored in a part.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PartParams {
+    pub env: String,
+    pub strategies: Vec<String>,
+    pub suboptimal: f64,
+    pub slip: f64,
+    pub mc_rollouts: Option<usize>,
+    pub tol: f64,
+    /// `minibatch` or `global`.
+    pub learner_start: String,
+}
+
+impl PartParams {
+    fn of(p: &ExperimentParams) -> PartParams {
+        PartParams {
+            env: p.env.clone(),
+            strategies: p.strategies.clone(),
+            suboptimal: p.suboptimal,
+            slip: p.slip,
+            mc_rollouts: p.mc_rollouts,
+            tol: p.tol,
+            learner_start: learner_start_name(p.learner_start).to_string(),
+        }
+    }
+
+    fn to_params(&self, f: &Fingerprint) -> anyhow::Result<ExperimentParams> {
+        let learner_start = match self.learner_start.as_str() {
+            "minibatch" => LearnerStart::Minibatch,
+            "global" => LearnerStart::Global,
+            other => bail!("learner_start {other:?} is neither minibatch nor global"),
+        };
+        Ok(ExperimentParams {
+            env: self.env.clone(),
+            strategies: self.strategies.clone(),
+            seeds: f.seeds,
+            seed: f.seed,
+            suboptimal: self.suboptimal,
+            slip: self.slip,
+            mc_rollouts: self.mc_rollouts,
+            tol: self.tol,
+            learner_start,
+            keep_weights: f.keep_weights,
+        })
+    }
+}
+
+fn learner_start_name(s: LearnerStart) -> &'static str {
+    match s {
+        LearnerStart::Minibatch => "minibatch",
+        LearnerStart::Global => "global",
+    }
+}
+
+impl Fingerprint {
+    pub fn new(
+        command: &str,
+        seed: u64,
+        seeds: usize,
+        shards: usize,
+        keep_weights: bool,
+        experiments: &[ExperimentParams],
+    ) -> Fingerprint {
+        Fingerprint {
+            command: command.to_string(),
+            ilirl_version: env!("CARGO_PKG_VERSION").to_string(),
+            seed,
+            seeds,
+            shards,
+            keep_weights,
+            experiments: experiments.iter().map(PartParams::of).collect(),
+            properties: String::new(),
+        }
+    }
+}
+
+/// One shard's results: the per-seed histories of every experiment it ran.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Part {
+    /// [`PART_FORMAT`].
+    pub format: String,
+    pub fingerprint: Fingerprint,
+    pub shard: usize,
+    /// The seed indices this part holds, `[start, end)`.
+    pub seed_range: [usize; 2],
+    /// One per experiment of the fingerprint, in the same order.
+    pub experiments: Vec<PartExperiment>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PartExperiment {
+    /// One per strategy of the experiment, in the same order.
+    pub runs: Vec<PartRuns>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PartRuns {
+    pub strategy: String,
+    /// One per seed index of the part, in seed order.
+    pub histories: Vec<PartHistory>,
+}
+
+/// What a summary, its tables and its recording read of a [`History`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PartHistory {
+    pub feature_error: Vec<f64>,
+    pub reward_error: Vec<f64>,
+    pub taken: Vec<Vec<usize>>,
+    pub lambda: Vec<f64>,
+    /// w_0 .. w_T, kept for seed index 0 only (the recording's learned reward).
+    pub weights: Vec<Vec<f64>>,
+    pub final_weights: Vec<f64>,
+}
+
+impl PartHistory {
+    fn of(h: &History, seed_index: usize) -> PartHistory {
+        PartHistory {
+            feature_error: h.feature_error.clone(),
+            reward_error: h.reward_error.clone(),
+            taken: h.taken.clone(),
+            lambda: h.lambda.clone(),
+            weights: if seed_index == 0 {
+                h.weights.clone()
+            } else {
+                Vec::new()
+            },
+            final_weights: h.final_weights.clone(),
+        }
+    }
+
+    fn into_history(self) -> History {
+        History {
+            feature_error: self.feature_error,
+            reward_error: self.reward_error,
+            taken: self.taken,
+            lambda: self.lambda,
+            weights: self.weights,
+            final_weights: self.final_weights,
+            solver_work: Default::default(),
+        }
+    }
+}
+
+impl Part {
+    /// The part of `shard` from its experiments' results (each ran `shard`'s seeds).
+    pub fn new(fingerprint: Fingerprint, shard: Shard, results: &[ExperimentResult]) -> Part {
+        let range = shard.seed_range(fingerprint.seeds);
+        Part {
+            format: PART_FORMAT.to_string(),
+            fingerprint,
+            shard: shard.index,
+            seed_range: [range.start, range.end],
+            experiments: results
+                .iter()
+                .map(|r| PartExperiment {
+                    runs: r
+                        .runs
+                        .iter()
+                        .map(|runs| PartRuns {
+                            strategy: runs.strategy.name(),
+                            histories: runs
+                                .histories
+                                .iter()
+                                .zip(range.clone())
+                                .map(|(h, i)| PartHistory::of(h, i))
+                                .collect(),
+                        })
+                        .collect(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Read and check one part file.
+    pub fn read(path: &Path) -> anyhow::Result<Part> {
+        let bytes =
+            std::fs::read(path).with_context(|| format!("cannot read part {}", path.display()))?;
+        let part: Part = serde_json::from_slice(&bytes)
+            .with_context(|| format!("{} is not an ilirl part file", path.display()))?;
+        if part.format != PART_FORMAT {
+            bail!(
+                "{}: format {:?}, expected {PART_FORMAT:?} (written by another ilirl version?)",
+                path.display(),
+                part.format
+            );
+        }
+        part.check_shape()
+            .with_context(|| format!("{} is inconsistent", path.display()))?;
+        Ok(part)
+    }
+
+    /// The part's own consistency: its range is its shard's, and every experiment and
+    /// strategy holds one history per seed of the range.
+    fn check_shape(&self) -> anyhow::Result<()> {
+        let f = &self.fingerprint;
+        if f.shards == 0 || self.shard >= f.shards {
+            bail!("shard {} of {} does not exist", self.shard, f.shards);
+        }
+        let range = Shard {
+            index: self.shard,
+            count: f.shards,
+        }
+        .seed_range(f.seeds);
+        if self.seed_range != [range.start, range.end] {
+            bail!(
+                "seed range {:?} is not shard {}/{}'s {:?}",
+                self.seed_range,
+                self.shard,
+                f.shards,
+                range
+            );
+        }
+        if self.experiments.len() != f.experiments.len() {
+            bail!(
+                "{} experiments, the fingerprint lists {}",
+                self.experiments.len(),
+                f.experiments.len()
+            );
+        }
+        for (e, p) in self.experiments.iter().zip(&f.experiments) {
+            let names: Vec<&str> = e.runs.iter().map(|r| r.strategy.as_str()).collect();
+            let expected: Vec<String> = p
+                .strategies
+                .iter()
+                .map(|s| Strategy::parse(s.trim()).map_or_else(|_| s.clone(), |s| s.name()))
+                .collect();
+            if names != expected {
+                bail!("{}: strategies {names:?}, expected {expected:?}", p.env);
+            }
+            for r in &e.runs {
+                if r.histories.len() != range.len() {
+                    bail!(
+                        "{} {}: {} histories for {} seeds",
+                        p.env,
+                        r.strategy,
+                        r.histories.len(),
+                        range.len()
+                    );
+                }
+                if let Some(h) = r.histories.iter().find(|h| {
+                    h.feature_error.is_empty() || h.feature_error.len() != h.reward_error.len()
+                }) {
+                    bail!(
+                        "{} {}: a history with {} feature and {} reward errors",
+                        p.env,
+                        r.strategy,
+                        h.feature_error.len(),
+                        h.reward_error.len()
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A joined sweep: the fingerprint and every experiment's result over all seeds.
+pub struct Joined {
+    pub fingerprint: Fingerprint,
+    pub results: Vec<ExperimentResult>,
+}
+
+/// Join the parts at `paths` (any order): one sweep's, every shard exactly once. Errors name
+/// the files and the missing shard numbers; nothing is joined unless all is well.
+pub fn join(paths: &[PathBuf]) -> anyhow::Result<Joined> {
+    if paths.is_empty() {
+        bail!("no part files given");
+    }
+    let mut parts = Vec::with_capacity(paths.len());
+    for path in paths {
+        parts.push((path.clone(), Part::read(path)?));
+    }
+    let (first_path, first) = &parts[0];
+    let fingerprint = first.fingerprint.clone();
+    for (path, p) in &parts[1..] {
+        if p.fingerprint != fingerprint {
+            bail!(
+                "{} and {} are parts of different sweeps ({}); merge only the parts of one run",
+                first_path.display(),
+                path.display(),
+                difference(&fingerprint, &p.fingerprint)
+            );
+        }
+    }
+    let mut by_shard: Vec<Option<usize>> = vec![None; fingerprint.shards];
+    for (k, (path, p)) in parts.iter().enumerate() {
+        match by_shard.get_mut(p.shard) {
+            Some(Some(other)) => bail!(
+                "shard {} appears twice: {} and {}",
+                p.shard,
+                parts[*other].0.display(),
+                path.display()
+            ),
+            Some(slot) => *slot = Some(k),
+            None => bail!("{}: shard {} out of range", path.display(), p.shard),
+        }
+    }
+    let missing: Vec<String> = by_shard
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.is_none())
+        .map(|(k, _)| k.to_string())
+        .collect();
+    if !missing.is_empty() {
+        let given: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+        bail!(
+            "missing shard{} {} of {} (given: {})",
+            if missing.len() > 1 { "s" } else { "" },
+            missing.join(", "),
+            fingerprint.shards,
+            given.join(", ")
+        );
+    }
+    let order: Vec<usize> = by_shard.into_iter().flatten().collect();
+    let mut parts: Vec<Option<Part>> = parts.into_iter().map(|(_, p)| Some(p)).collect();
+    let ordered: Vec<Part> = order.iter().filter_map(|&k| parts[k].take()).collect();
+    let results = rebuild(&fingerprint, ordered)?;
+    Ok(Joined {
+        fingerprint,
+        results,
+    })
+}
+
+/// The first field in which two fingerprints differ, for the error message.
+fn difference(a: &Fingerprint, b: &Fingerprint) -> String {
+    if a.command != b.command {
+        format!("command {} vs {}", a.command, b.command)
+    } else if a.ilirl_version != b.ilirl_version {
+        format!("ilirl {} vs {}", a.ilirl_version, b.ilirl_version)
+    } else if a.seed != b.seed {
+        format!("--seed {} vs {}", a.seed, b.seed)
+    } else if a.seeds != b.seeds {
+        format!("--seeds {} vs {}", a.seeds, b.seeds)
+    } else if a.shards != b.shards {
+        format!("{} vs {} shards", a.shards, b.shards)
+    } else if a.keep_weights != b.keep_weights {
+        "one was run with --out, the other without".to_string()
+    } else {
+        "different experiment settings".to_string()
+    }
+}
+
+/// The experiments' results over all seeds from complete parts in shard order.
+fn rebuild(f: &Fingerprint, parts: Vec<Part>) -> anyhow::Result<Vec<ExperimentResult>> {
+    let mut per_experiment: Vec<Vec<Vec<History>>> = f
+        .experiments
+        .iter()
+        .map(|p| vec![Vec::with_capacity(f.seeds); p.strategies.len()])
+        .collect();
+    for part in parts {
+        for (e, pe) in per_experiment.iter_mut().zip(part.experiments) {
+            for (runs, pr) in e.iter_mut().zip(pe.runs) {
+                runs.extend(pr.histories.into_iter().map(PartHistory::into_history));
+            }
+        }
+    }
+    f.experiments
+        .iter()
+        .zip(per_experiment)
+        .map(|(p, histories)| {
+            let experiment = p.to_params(f)?.check()?;
+            let task = build_task(
+                experiment.env,
+                experiment.variant,
+                experiment.soft_vi(),
+                experiment.seed,
+            )?;
+            let runs = experiment
+                .strategies
+                .iter()
+                .zip(histories)
+                .map(
+                    |(&strategy, histories): (&Strategy, Vec<History>)| StrategyRuns {
+                        strategy,
+                        histories,
+                    },
+                )
+                .collect();
+            Ok(ExperimentResult {
+                experiment,
+                task,
+                runs,
+            })
+        })
+        .collect()
+}
+
+/// Restrict a validated experiment to `shard`'s seeds.
+pub fn restrict(mut experiment: Experiment, shard: Option<Shard>) -> Experiment {
+    if let Some(s) = shard {
+        experiment.seed_range = s.seed_range(experiment.seeds);
+    }
+    experiment
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_cover_every_seed_once_in_near_equal_blocks() {
+        for seeds in [0, 1, 7, 12, 200, 201] {
+            for count in 1..=9 {
+                let mut next = 0;
+                for index in 0..count {
+                    let r = Shard { index, count }.seed_range(seeds);
+                    assert_eq!(r.start, next);
+                    assert!(r.len() == seeds / count || r.len() == seeds / count + 1);
+                    next = r.end;
+                }
+                assert_eq!(next, seeds);
+            }
+        }
+        assert_eq!(
+            Shard { index: 3, count: 8 }.describe(200),
+            "shard 3/8: seeds 75..99"
+        );
+    }
+
+    #[test]
+    fn shard_syntax_is_checked() {
+        assert_eq!(Shard::parse("0/1"), Ok(Shard { index: 0, count: 1 }));
+        assert_eq!(Shard::parse("3/8"), Ok(Shard { index: 3, count: 8 }));
+        for bad in ["8/8", "1/0", "3", "-1/4", "a/b", "1/2/3"] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+    }
+}

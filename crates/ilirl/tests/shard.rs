@@ -1,0 +1,227 @@
+//! Sharded sweeps: each shard's part, joined by `ilirl merge`, gives the unsharded run's
+//! summary byte for byte; mixed, missing and repeated parts are refused.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use crate::common::{ilirl, tempdir};
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn run_ok(args: &[&str]) -> Output {
+    let out = ilirl(args);
+    assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    out
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const EXPERIMENT: [&str; 6] = [
+    "experiment",
+    "--env",
+    "hanoi",
+    "--strategies",
+    "random,r-cirl,spirl-0.1,batch",
+    "--seeds",
+];
+
+/// The parts of `experiment ... --seeds 7` in `n` shards, written under `dir`.
+fn experiment_parts(dir: &Path, n: usize, extra: &[&str]) -> Vec<PathBuf> {
+    (0..n)
+        .map(|k| {
+            let part = dir.join(format!("part-{k}.json"));
+            let shard = format!("{k}/{n}");
+            let mut args: Vec<&str> = EXPERIMENT.to_vec();
+            args.extend(["7", "--shard", &shard, "--summary", s(&part)]);
+            args.extend(extra);
+            let out = run_ok(&args);
+            assert!(
+                stderr(&out).contains(&format!("shard {k}/{n}: seeds")),
+                "{}",
+                stderr(&out)
+            );
+            // A shard prints no table: its statistics are not the sweep's.
+            assert!(out.stdout.is_empty());
+            part
+        })
+        .collect()
+}
+
+#[test]
+fn merged_experiment_shards_give_the_unsharded_summary_byte_for_byte() {
+    let dir = tempdir().unwrap();
+    let full = dir.path().join("full.json");
+    let mut args: Vec<&str> = EXPERIMENT.to_vec();
+    args.extend(["7", "--summary", s(&full)]);
+    let unsharded = run_ok(&args);
+    let mut parts = experiment_parts(dir.path(), 3, &[]);
+    // Any order of the part files.
+    parts.reverse();
+    let merged = dir.path().join("merged.json");
+    let mut margs = vec!["merge"];
+    margs.extend(parts.iter().map(|p| s(p)));
+    margs.extend(["--summary", s(&merged)]);
+    let out = run_ok(&margs);
+    assert_eq!(
+        std::fs::read(&full).unwrap(),
+        std::fs::read(&merged).unwrap()
+    );
+    // The printed table too.
+    assert_eq!(out.stdout, unsharded.stdout);
+}
+
+#[test]
+fn merged_paper_shards_give_the_unsharded_summary_and_recording_curves() {
+    let dir = tempdir().unwrap();
+    let base = ["paper", "--seeds", "5", "--envs", "hanoi"];
+    let full = dir.path().join("full.json");
+    let full_rrd = dir.path().join("full.rrd");
+    let mut args = base.to_vec();
+    args.extend(["--summary", s(&full), "--out", s(&full_rrd)]);
+    let unsharded = run_ok(&args);
+    let mut parts = Vec::new();
+    for k in 0..2 {
+        let part = dir.path().join(format!("p{k}.json"));
+        let rrd = dir.path().join(format!("p{k}.rrd"));
+        let shard = format!("{k}/2");
+        let mut args = base.to_vec();
+        args.extend(["--shard", &shard, "--summary", s(&part), "--out", s(&rrd)]);
+        run_ok(&args);
+        assert!(rrd.exists(), "a shard writes its own recording");
+        parts.push(part);
+    }
+    let merged = dir.path().join("merged.json");
+    let merged_rrd = dir.path().join("merged.rrd");
+    let out = run_ok(&[
+        "merge",
+        s(&parts[0]),
+        s(&parts[1]),
+        "--summary",
+        s(&merged),
+        "--out",
+        s(&merged_rrd),
+    ]);
+    assert_eq!(
+        std::fs::read(&full).unwrap(),
+        std::fs::read(&merged).unwrap()
+    );
+    assert_eq!(out.stdout, unsharded.stdout);
+    // The merged recording carries the unsharded run's mean curves and finals.
+    let list = |rrd: &Path| {
+        let out = run_ok(&["check", s(rrd), "--list"]);
+        String::from_utf8(out.stdout).unwrap()
+    };
+    assert_eq!(list(&full_rrd), list(&merged_rrd));
+    for path in [
+        "hanoi/metrics/r-cirl/feature_error",
+        "hanoi/final/spirl-0.01/baseline_feature_error_mean",
+    ] {
+        let a = run_ok(&[
+            "check",
+            s(&full_rrd),
+            "--expect",
+            &format!("last({path}) > 0"),
+        ]);
+        let b = run_ok(&[
+            "check",
+            s(&merged_rrd),
+            "--expect",
+            &format!("last({path}) > 0"),
+        ]);
+        assert_eq!(a.stdout, b.stdout, "{path}");
+    }
+}
+
+#[test]
+fn merge_refuses_missing_repeated_and_foreign_parts_and_writes_nothing() {
+    let dir = tempdir().unwrap();
+    let parts = experiment_parts(dir.path(), 3, &[]);
+    let merged = dir.path().join("merged.json");
+    let refused = |args: Vec<&str>, needles: &[&str]| {
+        let mut margs = vec!["merge"];
+        margs.extend(args);
+        margs.extend(["--summary", s(&merged)]);
+        let out = ilirl(&margs);
+        assert_eq!(out.status.code(), Some(2), "{margs:?}: {}", stderr(&out));
+        for n in needles {
+            assert!(
+                stderr(&out).contains(n),
+                "expected {n:?} in {}",
+                stderr(&out)
+            );
+        }
+        assert!(!stderr(&out).contains("panicked"));
+        assert!(!merged.exists(), "nothing is written on a refused merge");
+    };
+    refused(
+        vec![s(&parts[0]), s(&parts[2])],
+        &["missing shard 1 of 3", "part-0.json", "part-2.json"],
+    );
+    refused(
+        vec![s(&parts[0]), s(&parts[1]), s(&parts[1]), s(&parts[2])],
+        &["shard 1 appears twice", "part-1.json"],
+    );
+    // A part of another run (another run seed).
+    let other_dir = dir.path().join("other");
+    std::fs::create_dir_all(&other_dir).unwrap();
+    let other = experiment_parts(&other_dir, 3, &["--seed", "9"]);
+    refused(
+        vec![s(&parts[0]), s(&other[1]), s(&parts[2])],
+        &["different sweeps", "--seed 0 vs 9", "part-1.json"],
+    );
+    let garbage = dir.path().join("garbage.json");
+    std::fs::write(&garbage, "{\"format\": \"ilirl-part/1\"").unwrap();
+    refused(
+        vec![s(&garbage)],
+        &["garbage.json", "not an ilirl part file"],
+    );
+}
+
+#[test]
+fn a_failed_shard_is_rerun_alone_and_the_merge_then_succeeds() {
+    let dir = tempdir().unwrap();
+    let full = dir.path().join("full.json");
+    let mut args: Vec<&str> = EXPERIMENT.to_vec();
+    args.extend(["7", "--summary", s(&full)]);
+    run_ok(&args);
+    let parts = experiment_parts(dir.path(), 2, &[]);
+    // Shard 1 "failed": its part is gone; the merge says which shard to rerun.
+    std::fs::remove_file(&parts[1]).unwrap();
+    let merged = dir.path().join("merged.json");
+    let out = ilirl(&["merge", s(&parts[0]), "--summary", s(&merged)]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("missing shard 1 of 2"),
+        "{}",
+        stderr(&out)
+    );
+    let mut again: Vec<&str> = EXPERIMENT.to_vec();
+    again.extend(["7", "--shard", "1/2", "--summary", s(&parts[1])]);
+    run_ok(&again);
+    run_ok(&["merge", s(&parts[0]), s(&parts[1]), "--summary", s(&merged)]);
+    assert_eq!(
+        std::fs::read(&full).unwrap(),
+        std::fs::read(&merged).unwrap()
+    );
+}
+
+#[test]
+fn bad_shard_arguments_exit_2_before_any_work() {
+    for bad in ["3/3", "1/0", "x", "2/1"] {
+        let out = ilirl(&[
+            "experiment",
+            "--env",
+            "hanoi",
+            "--seeds",
+            "2",
+            "--shard",
+            bad,
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {}", stderr(&out));
+        assert!(stderr(&out).contains("--shard"), "{bad}: {}", stderr(&out));
+    }
+}
