@@ -1,10 +1,18 @@
 //! The paper's environments by name, and the variants of its additional experiments
 //! (suboptimal demonstrations, stochastic transitions).
+//!
+//! The choices the paper leaves open about a task are [`Choices`] (the features, the expert,
+//! ||w*||_1, the horizon and the demonstrations' starts), given to [`build_task_with`]; their
+//! defaults are this crate's readings, which [`build_task`] builds.
 
-use crate::irl::{IrlError, SoftVi};
+use rand::seq::index;
+
+use crate::irl::occupancy::resolved_steps;
+use crate::irl::{Horizon, IrlError, SoftVi};
+use crate::mdp::grid::Features;
 use crate::mdp::{MdpError, grid, hanoi};
 use crate::seed;
-use crate::teach::Task;
+use crate::teach::{DemoPlan, Expert, Task};
 
 /// Why an environment could not be named or built.
 #[derive(Debug, thiserror::Error)]
@@ -20,6 +28,27 @@ pub enum EnvError {
         env: &'static str,
         #[source]
         source: IrlError,
+    },
+    #[error(
+        "features = {features} is a gridworld choice; {env} has only its own (rbf16, the default)"
+    )]
+    Features {
+        env: &'static str,
+        features: &'static str,
+    },
+    #[error("w_star_scale = {value} is invalid: expected a finite number > 0 (||w*||_1)")]
+    WStarScale { value: f64 },
+    #[error(
+        "horizon = {value} is invalid: expected 1 to {MAX_HORIZON} steps (or infinite: the \
+         discounted sum to f64's resolution)"
+    )]
+    Horizon { value: usize },
+    #[error("demos = {layout} {count} is invalid on {env}: expected {expected}")]
+    Demos {
+        env: &'static str,
+        layout: &'static str,
+        count: usize,
+        expected: String,
     },
 }
 
@@ -113,21 +142,166 @@ impl Variant {
     }
 }
 
+/// Longest finite task horizon, in steps (every demonstration stores that many pairs; past
+/// [`resolved_steps`], ~360 at gamma = 0.9, only the undiscounted log-probabilities still
+/// change, so a longer horizon is [`Horizon::Infinite`]).
+pub const MAX_HORIZON: usize = 10_000;
+
+/// Where the demonstrations start, one demonstration per start. The default is
+/// [`DemoStarts::Standard`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, PartialOrd, Ord, Hash)]
+pub enum DemoStarts {
+    /// This crate's pool: on the gridworlds the 100 cells (2i + 1, 2j + 1) of a 10x10 lattice
+    /// ([`grid::demo_starts`]), on Hanoi all 81 states.
+    #[default]
+    Standard,
+    /// A k x k lattice on the gridworlds, `count` = k^2 with 1 <= k <= 20: cell
+    /// (floor((2i + 1) 20 / 2k), floor((2j + 1) 20 / 2k)), the centre of each (20/k)-cell
+    /// block (k = 10 is [`DemoStarts::Standard`]'s lattice). On Hanoi the only lattice is
+    /// all 81 states (`count` = 81).
+    Lattice { count: usize },
+    /// `count` distinct states drawn uniformly (1 to all the MDP's states: 400 cells, 81 Hanoi
+    /// states), from the stream "demo-starts" of the task's seed, in state order.
+    Random { count: usize },
+}
+
+impl DemoStarts {
+    fn layout(self) -> &'static str {
+        match self {
+            DemoStarts::Standard => "standard",
+            DemoStarts::Lattice { .. } => "lattice",
+            DemoStarts::Random { .. } => "random",
+        }
+    }
+}
+
+/// The choices about a task the paper leaves open. [`Choices::default`] is [`build_task`]'s
+/// task, bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Choices {
+    /// The gridworlds' features ([`Features`]), default rbf16; Hanoi takes only the default
+    /// (its own one-hot states).
+    pub features: Features,
+    /// Who demonstrates, and whose mu the errors are measured against ([`Expert`]), default
+    /// the hard-optimal policy.
+    pub expert: Expert,
+    /// ||w*||_1: w* is rescaled to it, a finite number > 0. Default `None`: the environment's
+    /// own w* (||w*||_1 = 1 on every map in rbf16 and blocks16 and on Hanoi; onehot's w* is
+    /// rbf16's reward per cell, ||w*||_1 = sum_s |r(s)|).
+    pub w_star_scale: Option<f64>,
+    /// Length of every demonstration and the horizon of the learner's and the expert's
+    /// feature expectations: 1 to [`MAX_HORIZON`] steps, or [`Horizon::Infinite`], taken as
+    /// [`resolved_steps`] (gamma) steps, past which a discounted sum of features at most 1
+    /// changes by at most eps/2. Default `None`: the environment's (gridworlds 40, Hanoi 20).
+    pub horizon: Option<Horizon>,
+    /// The demonstrations' starts, default [`DemoStarts::Standard`]. The MDP's start
+    /// distribution, from which the errors are measured, is uniform over them.
+    pub demos: DemoStarts,
+}
+
+impl Choices {
+    /// The choices, or an error naming the first impossible one for `env`.
+    pub fn check(self, env: EnvName) -> Result<Choices, EnvError> {
+        let grid = env.grid_map().is_some();
+        if !grid && self.features != Features::Rbf16 {
+            return Err(EnvError::Features {
+                env: env.name(),
+                features: self.features.name(),
+            });
+        }
+        if let Some(value) = self.w_star_scale
+            && !(value.is_finite() && value > 0.0)
+        {
+            return Err(EnvError::WStarScale { value });
+        }
+        if let Some(Horizon::Finite(value)) = self.horizon
+            && !(1..=MAX_HORIZON).contains(&value)
+        {
+            return Err(EnvError::Horizon { value });
+        }
+        let n_states = if grid {
+            grid::SIZE * grid::SIZE
+        } else {
+            hanoi::N_STATES
+        };
+        let bad = |count: usize, expected: String| EnvError::Demos {
+            env: env.name(),
+            layout: self.demos.layout(),
+            count,
+            expected,
+        };
+        match self.demos {
+            DemoStarts::Standard => {}
+            DemoStarts::Lattice { count } if grid => {
+                if lattice_side(count).is_none() {
+                    return Err(bad(
+                        count,
+                        format!("k^2 starts, 1 <= k <= {} (1, 4, 9, ..., 400)", grid::SIZE),
+                    ));
+                }
+            }
+            DemoStarts::Lattice { count } => {
+                if count != hanoi::N_STATES {
+                    return Err(bad(count, format!("{} (all states)", hanoi::N_STATES)));
+                }
+            }
+            DemoStarts::Random { count } => {
+                if !(1..=n_states).contains(&count) {
+                    return Err(bad(count, format!("1 to {n_states} distinct states")));
+                }
+            }
+        }
+        Ok(self)
+    }
+}
+
+/// k with k^2 = `count` and 1 <= k <= 20.
+fn lattice_side(count: usize) -> Option<usize> {
+    (1..=grid::SIZE).find(|k| k * k == count)
+}
+
+/// The k x k lattice of [`DemoStarts::Lattice`] on the gridworld, row-major.
+pub fn grid_lattice(k: usize) -> Vec<usize> {
+    let at = |i: usize| ((2 * i + 1) * grid::SIZE) / (2 * k);
+    let mut out = Vec::with_capacity(k * k);
+    for i in 0..k {
+        for j in 0..k {
+            out.push(grid::state_of(at(i), at(j)));
+        }
+    }
+    out
+}
+
 /// Build the task of `env` in `variant`. The demonstrations are drawn from the stream "demos"
-/// of `seed` (they are deterministic unless the variant adds randomness).
+/// of `seed` (they are deterministic unless the variant adds randomness). This is
+/// [`build_task_with`] at [`Choices::default`].
 pub fn build_task(
     env: EnvName,
     variant: Variant,
     soft_vi: SoftVi,
     seed: u64,
 ) -> Result<Task, EnvError> {
+    build_task_with(env, variant, &Choices::default(), soft_vi, seed)
+}
+
+/// Build the task of `env` in `variant` with `choices` (checked first, [`Choices::check`]).
+/// The hard expert's demonstrations are drawn from the stream "demos" of `seed`, the soft
+/// expert's from "soft-demos", random starts from "demo-starts".
+pub fn build_task_with(
+    env: EnvName,
+    variant: Variant,
+    choices: &Choices,
+    soft_vi: SoftVi,
+    seed: u64,
+) -> Result<Task, EnvError> {
     if env == EnvName::Robot {
         return Err(EnvError::RobotByName);
     }
-    let (mdp, w_star, starts, horizon) = match env.grid_map() {
+    let choices = choices.check(env)?;
+    let (mdp, w_star, standard, horizon) = match env.grid_map() {
         Some(map) => (
-            grid::gridworld()?,
-            map.true_weights(),
+            grid::gridworld_with(choices.features)?,
+            map.true_weights_in(choices.features),
             grid::demo_starts(),
             grid::HORIZON,
         ),
@@ -138,22 +312,59 @@ pub fn build_task(
             hanoi::HORIZON,
         ),
     };
+    let starts = match choices.demos {
+        DemoStarts::Standard => standard.clone(),
+        // (Hanoi's only lattice is all its states, the standard pool.)
+        DemoStarts::Lattice { count } => match (env.grid_map(), lattice_side(count)) {
+            (Some(_), Some(k)) => grid_lattice(k),
+            _ => standard.clone(),
+        },
+        DemoStarts::Random { count } => {
+            let mut rng = seed::stream(seed, "demo-starts", 0);
+            let mut cells = index::sample(&mut rng, mdp.n_states(), count).into_vec();
+            cells.sort_unstable();
+            cells
+        }
+    };
+    // The environment's MDP starts uniformly over the standard pool already.
+    let mdp = if starts == standard {
+        mdp
+    } else {
+        let mut start = vec![0.0; mdp.n_states()];
+        for &s in &starts {
+            start[s] += 1.0 / starts.len() as f64;
+        }
+        mdp.with_start(start)?
+    };
+    let w_star = match choices.w_star_scale {
+        None => w_star,
+        Some(scale) => {
+            let l1: f64 = w_star.iter().map(|x| x.abs()).sum();
+            w_star.iter().map(|x| x / l1 * scale).collect()
+        }
+    };
+    let horizon = match choices.horizon {
+        None => horizon,
+        Some(Horizon::Finite(h)) => h,
+        Some(Horizon::Infinite) => resolved_steps(mdp.gamma()),
+    };
     let mdp = if variant.slip > 0.0 {
         mdp.with_slip(variant.slip)?
     } else {
         mdp
     };
-    let mut rng = seed::stream(seed, "demos", 0);
-    Task::new(
-        mdp,
-        w_star,
-        &starts,
+    let stream = match choices.expert {
+        Expert::Hard => "demos",
+        Expert::Soft => "soft-demos",
+    };
+    let mut rng = seed::stream(seed, stream, 0);
+    let plan = DemoPlan {
+        starts: &starts,
         horizon,
-        variant.suboptimal,
-        soft_vi,
-        &mut rng,
-    )
-    .map_err(|source| EnvError::Task {
+        random_action_prob: variant.suboptimal,
+        expert: choices.expert,
+    };
+    Task::sample(mdp, w_star, plan, soft_vi, &mut rng).map_err(|source| EnvError::Task {
         env: env.name(),
         source,
     })

@@ -282,6 +282,7 @@ fn spirl_with_a_step_lost_in_rounding_finishes() {
         rate: LearningRate::InverseT,
         learner_start: LearnerStart::Minibatch,
         keep_weights: false,
+        ..TrainConfig::default()
     };
     let w0 = ilirl_core::teach::initial_weights(0, 0, task.mdp.n_features());
     let strategy = Strategy::parse("spirl-1e-300").unwrap();
@@ -323,6 +324,7 @@ fn loop_parameters_are_validated() {
             rate: LearningRate::InverseT,
             learner_start: LearnerStart::Minibatch,
             keep_weights: false,
+            ..TrainConfig::default()
         };
         let err = train(
             &task,
@@ -350,6 +352,7 @@ fn loop_parameters_are_validated() {
         rate: LearningRate::InverseT,
         learner_start: LearnerStart::Minibatch,
         keep_weights: false,
+        ..TrainConfig::default()
     };
     for lambda_step in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         let err = train(

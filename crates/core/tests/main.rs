@@ -3,6 +3,7 @@
 // Tests may unwrap: a failure is the test failing.
 #![allow(clippy::unwrap_used)]
 
+mod axes;
 mod common;
 mod irl;
 mod limits;

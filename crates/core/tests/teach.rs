@@ -15,6 +15,7 @@ fn config() -> TrainConfig {
         rate: LearningRate::InverseT,
         learner_start: LearnerStart::Minibatch,
         keep_weights: false,
+        ..TrainConfig::default()
     }
 }
 

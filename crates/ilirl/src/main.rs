@@ -4,6 +4,10 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    // SIGINT, SIGTERM, SIGHUP: remove our partial output files, exit 130, 143, 129.
+    if let Err(e) = ilirl_io::atomic::clean_up_on_signals() {
+        eprintln!("warning: partial files will be left on SIGINT/SIGTERM: {e}");
+    }
     let cli = ilirl::cli::Cli::parse();
     let result = cli.run().and_then(|code| {
         std::io::stdout()

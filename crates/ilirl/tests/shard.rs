@@ -225,3 +225,56 @@ fn bad_shard_arguments_exit_2_before_any_work() {
         assert!(stderr(&out).contains("--shard"), "{bad}: {}", stderr(&out));
     }
 }
+
+#[test]
+fn merged_robot_shards_give_the_unsharded_summary_byte_for_byte() {
+    let dir = tempdir().unwrap();
+    let mcap = dir.path().join("d.mcap");
+    run_ok(&[
+        "simulate",
+        "--demos",
+        "4",
+        "--explorations",
+        "2",
+        "--out",
+        s(&mcap),
+    ]);
+    let base = [
+        "robot",
+        "--recordings",
+        s(&mcap),
+        "--components",
+        "8",
+        "--seeds",
+        "3",
+    ];
+    let full = dir.path().join("full.json");
+    let rrd = dir.path().join("full.rrd");
+    let mut args = base.to_vec();
+    args.extend(["--summary", s(&full), "--out", s(&rrd)]);
+    run_ok(&args);
+    let mut parts = Vec::new();
+    for k in 0..2 {
+        let part = dir.path().join(format!("r{k}.json"));
+        let shard = format!("{k}/2");
+        let mut args = base.to_vec();
+        args.extend(["--shard", &shard, "--summary", s(&part)]);
+        run_ok(&args);
+        parts.push(part);
+    }
+    let merged = dir.path().join("merged.json");
+    run_ok(&["merge", s(&parts[1]), s(&parts[0]), "--summary", s(&merged)]);
+    assert_eq!(
+        std::fs::read(&full).unwrap(),
+        std::fs::read(&merged).unwrap()
+    );
+    let out = ilirl(&[
+        "merge",
+        s(&parts[0]),
+        s(&parts[1]),
+        "--out",
+        s(&dir.path().join("m.rrd")),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--out"), "{}", stderr(&out));
+}

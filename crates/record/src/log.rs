@@ -1,20 +1,32 @@
 //! Writing recordings: one [`Recorder`] per `.rrd` file, one [`ExperimentRecord`] per
 //! environment variant under its own entity prefix, and a blueprint with a tab for each.
+//!
+//! The file is written through [`CheckedSink`], rerun's encoder over our own file handle, not
+//! rerun's `FileSink`: that one writes on a thread of its own that only logs its errors and
+//! exits, after which a flush says "File-writer thread shut down prematurely" without the cause
+//! (or hangs). Here every write happens in the sink's `send`, the first error is kept, and
+//! [`Recorder::finish`] returns it with the file's name and the operating system's cause.
 
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::sync::{Arc, Mutex, MutexGuard};
 
-use anyhow::Context;
+use anyhow::{Context, anyhow, bail};
 use rerun::blueprint::{
     Blueprint, Grid, Horizontal, Spatial2DView, Tabs, TextDocumentView, TimeSeriesView, Vertical,
 };
 use rerun::external::arrow::array::{ArrayRef, StringArray, UInt64Array};
-use rerun::{RecordingStream, RecordingStreamBuilder, TimeColumn};
+use rerun::external::re_log_encoding::{CrateVersion, EncodeError, Encoder, EncodingOptions};
+use rerun::log::{Chunk, LogMsg, RowId};
+use rerun::sink::{LogSink, SinkFlushError};
+use rerun::{RecordingStream, RecordingStreamBuilder, StoreId, TimeColumn, TimePoint};
 
 use super::colour;
+use crate::read::{INTEGRITY_ENTITY, integrity_text};
 use ilirl_core::mdp::Mdp;
 use ilirl_core::teach::{History, Task};
-use ilirl_io::atomic::temporary_path;
+use ilirl_io::atomic::PendingFile;
 
 /// One strategy's runs, with the curves' mean and std over seeds (steps 0..T).
 #[derive(Debug, Clone)]
@@ -48,19 +60,108 @@ pub struct ExperimentRecord<'a> {
 
 /// A recording being written to a temporary file; [`Recorder::finish`] renames it into place.
 pub struct Recorder {
-    // Field order matters: the stream closes its file before the guard removes it.
+    // Field order matters: the stream and the sink close the file before the guard removes it.
     rec: RecordingStream,
-    tmp: PartialFile,
-    path: PathBuf,
+    sink: Arc<Mutex<SinkState>>,
+    digest: Arc<Mutex<Digest>>,
+    pending: PendingFile,
 }
 
-/// A temporary output file that is removed when dropped, unless it was renamed into place.
-struct PartialFile(Option<PathBuf>);
+/// How many bytes went to the file so far, and their CRC-32.
+#[derive(Default)]
+struct Digest {
+    bytes: u64,
+    crc: crc32fast::Hasher,
+}
 
-impl Drop for PartialFile {
-    fn drop(&mut self) {
-        if let Some(p) = self.0.take() {
-            let _ = std::fs::remove_file(p);
+/// The file, counting and hashing what is written to it.
+struct HashingWriter {
+    out: BufWriter<File>,
+    digest: Arc<Mutex<Digest>>,
+}
+
+fn locked<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    // A panic while holding the lock leaves the state as valid as any error would.
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl Write for HashingWriter {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.out.write(buf)?;
+        let mut d = locked(&self.digest);
+        d.crc.update(buf.get(..n).unwrap_or(buf));
+        d.bytes += n as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// What the sink shares with the recorder.
+struct SinkState {
+    /// `None` once finished.
+    encoder: Option<Encoder<HashingWriter>>,
+    /// The first failure; later messages are dropped.
+    error: Option<anyhow::Error>,
+    /// The first blueprint store announced, else the first store: where the checksum goes.
+    checksum_store: Option<StoreId>,
+}
+
+/// The recording's sink: each message is encoded into the file as it arrives (on rerun's
+/// batcher thread), and a failed write is kept for [`Recorder::finish`] instead of a log line.
+struct CheckedSink(Arc<Mutex<SinkState>>);
+
+/// The operating system's error itself when there is one, so the chain reads "No space left on
+/// device" once.
+fn encode_error(e: EncodeError) -> anyhow::Error {
+    match e {
+        EncodeError::Write(io) => anyhow::Error::new(io),
+        other => anyhow::Error::new(other),
+    }
+}
+
+impl LogSink for CheckedSink {
+    fn send(&self, msg: LogMsg) {
+        let mut s = locked(&self.0);
+        if s.error.is_some() {
+            return;
+        }
+        if let LogMsg::SetStoreInfo(info) = &msg {
+            let id = &info.info.store_id;
+            let is_blueprint = |s: &Option<StoreId>| {
+                s.as_ref()
+                    .is_some_and(|s| s.kind() == rerun::StoreKind::Blueprint)
+            };
+            if !is_blueprint(&s.checksum_store)
+                && (id.kind() == rerun::StoreKind::Blueprint || s.checksum_store.is_none())
+            {
+                s.checksum_store = Some(id.clone());
+            }
+        }
+        let Some(encoder) = s.encoder.as_mut() else {
+            s.error = Some(anyhow!(
+                "a message arrived after the recording was finished"
+            ));
+            return;
+        };
+        if let Err(e) = encoder.append(&msg) {
+            s.error = Some(encode_error(e));
+        }
+    }
+
+    fn flush_blocking(&self, _timeout: std::time::Duration) -> Result<(), SinkFlushError> {
+        let mut s = locked(&self.0);
+        if s.error.is_none()
+            && let Some(encoder) = s.encoder.as_mut()
+            && let Err(e) = encoder.flush_blocking()
+        {
+            s.error = Some(encode_error(e));
+        }
+        match &s.error {
+            Some(e) => Err(SinkFlushError::failed(format!("{e:#}"))),
+            None => Ok(()),
         }
     }
 }
@@ -129,24 +230,61 @@ impl Recorder {
         name: &str,
         blueprint: Blueprint,
     ) -> anyhow::Result<Recorder> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("creating directory {}", dir.display()))?;
+        let context = || format!("writing recording {}", path.display());
+        let (pending, file) = PendingFile::create(path).with_context(context)?;
+        let digest = Arc::new(Mutex::new(Digest::default()));
+        let writer = HashingWriter {
+            out: BufWriter::new(file),
+            digest: digest.clone(),
+        };
+        let encoder = Encoder::new_eager(
+            CrateVersion::LOCAL,
+            EncodingOptions::PROTOBUF_COMPRESSED,
+            writer,
+        )
+        .map_err(encode_error)
+        .with_context(context)?;
+        let sink = Arc::new(Mutex::new(SinkState {
+            encoder: Some(encoder),
+            error: None,
+            checksum_store: None,
+        }));
+        // The builder's `enabled` is ignored: `RERUN=off` silences rerun's own sinks, but this
+        // file was asked for.
+        let (_, store_info, properties, batcher_config, batcher_hooks, blueprint) =
+            RecordingStreamBuilder::new("ilirl")
+                .recording_id(recording_id.to_string())
+                .with_blueprint(blueprint)
+                .into_args();
+        let rec = RecordingStream::new(
+            store_info,
+            properties,
+            batcher_config,
+            batcher_hooks,
+            Box::new(CheckedSink(sink.clone())),
+        )
+        .with_context(context)?;
+        if let Some(blueprint) = blueprint {
+            blueprint.send(&rec).with_context(context)?;
         }
-        let tmp = temporary_path(path);
-        let rec = RecordingStreamBuilder::new("ilirl")
-            .recording_id(recording_id.to_string())
-            .with_blueprint(blueprint)
-            .save(&tmp)
-            .with_context(|| format!("creating recording {}", tmp.display()))?;
         rec.set_log_time_enabled(false);
         rec.set_log_tick_enabled(false);
         rec.send_recording_name(name)?;
         Ok(Recorder {
             rec,
-            tmp: PartialFile(Some(tmp)),
-            path: path.to_path_buf(),
+            sink,
+            digest,
+            pending,
         })
+    }
+
+    /// The first write error so far, with the file's name (a full disk shows before the
+    /// remaining work is done).
+    fn check_sink(&self) -> anyhow::Result<()> {
+        match &locked(&self.sink).error {
+            Some(e) => bail!("writing recording {}: {e:#}", self.pending.path().display()),
+            None => Ok(()),
+        }
     }
 
     pub fn stream(&self) -> &RecordingStream {
@@ -177,6 +315,7 @@ impl Recorder {
     }
 
     pub fn log_experiment(&self, e: &ExperimentRecord) -> anyhow::Result<()> {
+        self.check_sink()?;
         let rec = &self.rec;
         let p = |s: &str| join(&e.prefix, s);
         let task = e.task;
@@ -338,17 +477,60 @@ impl Recorder {
         Ok(())
     }
 
-    /// Flush, close and rename the recording into place.
+    /// Flush everything logged, append the checksum ([`INTEGRITY_ENTITY`]: a text with the
+    /// number of bytes so far and their CRC-32) as the last data message, write rerun's footer,
+    /// flush to disk and rename the recording into place. Any write error, here or earlier,
+    /// names the file and the operating system's cause; on error the destination is untouched.
+    ///
+    /// The checksum chunk goes to the blueprint store: the recording store then holds only
+    /// what was logged, and `rerun rrd compare` (which compares recording stores) still finds
+    /// two runs with the same seed equal; the CRC itself differs, as rerun's row ids do.
     pub fn finish(self) -> anyhow::Result<()> {
-        let Recorder { rec, mut tmp, path } = self;
-        let partial = tmp.0.clone().unwrap_or_default();
-        rec.flush_blocking()
-            .map_err(|e| anyhow::anyhow!("flushing {}: {e}", partial.display()))?;
-        drop(rec);
-        std::fs::rename(&partial, &path)
-            .with_context(|| format!("renaming {} to {}", partial.display(), path.display()))?;
-        tmp.0 = None;
-        Ok(())
+        let Recorder {
+            rec,
+            sink,
+            digest,
+            pending,
+        } = self;
+        let shown = match pending.temporary() {
+            Some(tmp) => format!(
+                "{} (temporary file {})",
+                pending.path().display(),
+                tmp.display()
+            ),
+            None => pending.path().display().to_string(),
+        };
+        (|| -> anyhow::Result<()> {
+            let flushed = rec.flush_blocking();
+            // The batcher thread ends here (when this is the last handle): nothing more comes.
+            drop(rec);
+            let mut s = locked(&sink);
+            if let Some(e) = s.error.take() {
+                return Err(e);
+            }
+            flushed?;
+            let mut encoder = s
+                .encoder
+                .take()
+                .context("the recording was already finished")?;
+            let store = s.checksum_store.clone().context("no store was announced")?;
+            drop(s);
+            let (bytes, crc) = {
+                let d = locked(&digest);
+                (d.bytes, d.crc.clone().finalize())
+            };
+            let text = rerun::TextDocument::from_markdown(integrity_text(bytes, crc));
+            let chunk = Chunk::builder(INTEGRITY_ENTITY)
+                .with_archetype(RowId::new(), TimePoint::default(), &text)
+                .build()?;
+            let checksum = LogMsg::ArrowMsg(store, chunk.to_arrow_msg()?);
+            encoder.append(&checksum).map_err(encode_error)?;
+            encoder.finish().map_err(encode_error)?;
+            let writer = encoder.into_inner().map_err(encode_error)?;
+            let file = writer.out.into_inner().map_err(|e| e.into_error())?;
+            pending.commit(file)
+        })()
+        .with_context(|| format!("writing recording {shown}"))
     }
 }
 

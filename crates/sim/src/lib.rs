@@ -345,7 +345,10 @@ impl Scene {
     pub fn from_urdf_str(urdf: &str, params: &SceneParams) -> Result<Self, SimError> {
         params.check()?;
         // Parse and validate with our own loader first: rapier3d-urdf indexes links by name and
-        // would panic on a joint naming a missing link.
+        // would panic on a joint naming a missing link, and rapier and parry panic on NaN or
+        // negative masses, inertias and sizes. `from_robot` validates the whole robot
+        // (`robot::kinematics::validate`); collision meshes, which rapier3d-urdf here would
+        // drop silently, are refused.
         let robot_desc = urdf_rs::read_from_string(urdf).map_err(|e| {
             SimError::Kinematics(KinematicsError::Parse {
                 message: e.to_string(),
@@ -357,6 +360,7 @@ impl Scene {
             robot::BOWL_FRAME,
             &robot::PANDA_JOINTS,
         )?;
+        robot::kinematics::check_collision_primitives(&robot_desc)?;
         let mut world = empty_world(params);
         let (joints, bowl_body) = insert_arm(&mut world, &robot_desc, &chain, params)?;
         insert_table(&mut world);

@@ -6,14 +6,16 @@
 
 pub mod band;
 pub mod fastmath;
+pub mod hard_vi;
 pub mod learner;
 pub mod metrics;
 pub mod occupancy;
 pub mod sample;
 pub mod simd;
 pub mod soft_vi;
+pub mod transitions;
 
-pub use learner::{LearningRate, MaxEntLearner};
+pub use learner::{LearningRate, MaxEntLearner, Optimizer};
 pub use occupancy::Horizon;
 pub use soft_vi::{
     DeterministicPolicy, SoftMethod, SoftSolver, SoftVi, SoftViParams, optimal_policy,

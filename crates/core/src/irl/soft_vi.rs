@@ -36,7 +36,10 @@
 use super::IrlError;
 use super::band::{BandLu, BandOrdering};
 use super::fastmath::{exp_nonpositive, ln_positive};
+pub use super::hard_vi::{DeterministicPolicy, optimal_policy};
 use super::simd::multiversion;
+pub use super::transitions::fill_policy_matrix;
+use super::transitions::{Layout, policy_matrix_by_diagonal};
 use crate::mdp::Mdp;
 
 /// A chord step that shrinks the residual by less than this factor triggers a fresh
@@ -101,9 +104,9 @@ impl Default for SoftViParams {
 /// Validated soft value iteration parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SoftVi {
-    tol: f64,
-    max_iter: usize,
-    method: SoftMethod,
+    pub(crate) tol: f64,
+    pub(crate) max_iter: usize,
+    pub(crate) method: SoftMethod,
 }
 
 impl SoftViParams {
@@ -133,6 +136,18 @@ impl SoftViParams {
 impl SoftVi {
     pub fn tol(&self) -> f64 {
         self.tol
+    }
+}
+
+/// [`SoftViParams::default`], validated (its values pass [`SoftViParams::check`]).
+impl Default for SoftVi {
+    fn default() -> Self {
+        let p = SoftViParams::default();
+        SoftVi {
+            tol: p.tol,
+            max_iter: p.max_iter,
+            method: p.method,
+        }
     }
 }
 
@@ -660,7 +675,7 @@ fn max_abs_difference(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// max_i |x_i|, or an error naming the first entry that is not finite.
-fn finite_max_abs(quantity: &'static str, xs: &[f64]) -> Result<f64, IrlError> {
+pub(crate) fn finite_max_abs(quantity: &'static str, xs: &[f64]) -> Result<f64, IrlError> {
     let mut max = 0.0f64;
     let mut finite = true;
     for &x in xs {
@@ -694,292 +709,11 @@ fn sweeps_work(mdp: &Mdp) -> u64 {
 
 /// (64 + the longest transition row) * eps: the residual floor of a Bellman evaluation per
 /// unit of ||B(V)||_inf (module docs).
-fn resolution(mdp: &Mdp) -> f64 {
+pub(crate) fn resolution(mdp: &Mdp) -> f64 {
     let longest = (0..mdp.n_states())
         .flat_map(|s| (0..mdp.n_actions()).map(move |a| (s, a)))
         .map(|(s, a)| mdp.row_range(s, a).len())
         .max()
         .unwrap_or(0);
     (RESOLUTION_ULPS + longest as f64) * f64::EPSILON
-}
-
-/// How the Bellman evaluation reads the transitions, chosen once per MDP.
-#[derive(Debug, Clone)]
-enum Layout {
-    /// P_pi's pattern lies on few diagonals (the gridworlds, with or without random moves).
-    ByDiagonal(DiagonalTransitions),
-    /// Otherwise, when every available pair moves to one state with certainty: that state per
-    /// pair (0 where unavailable), `[A * S]`.
-    Single(Vec<usize>),
-    /// Otherwise the rows padded to the longest.
-    Padded(Ell),
-}
-
-impl Layout {
-    fn of(mdp: &Mdp) -> Layout {
-        if let Some(t) = DiagonalTransitions::new(mdp) {
-            Layout::ByDiagonal(t)
-        } else if let Some(single) = deterministic_next(mdp) {
-            Layout::Single(single)
-        } else {
-            Layout::Padded(Ell::new(mdp))
-        }
-    }
-}
-
-/// The transitions by diagonal of P_pi's pattern, action-major: T(s + o_k | s, a) at
-/// `(a * K + k) * S + s` (entries to the same next state summed, in row order). Each action
-/// reads V along only the diagonals it uses: contiguous shifted slices instead of gathers.
-#[derive(Debug, Clone)]
-struct DiagonalTransitions {
-    offsets: Vec<isize>,
-    prob: Vec<f64>,
-    /// The diagonals each action's moves use (a gridworld's deterministic move: its own and
-    /// the diagonal of staying put at a wall).
-    used: Vec<Vec<usize>>,
-    front: usize,
-    back: usize,
-}
-
-impl DiagonalTransitions {
-    fn new(mdp: &Mdp) -> Option<DiagonalTransitions> {
-        let diagonals = mdp.policy_diagonals()?;
-        let (n, n_a) = (mdp.n_states(), mdp.n_actions());
-        let k_max = diagonals.offsets.len();
-        let (next, prob, _) = mdp.transition_arrays();
-        let mut out = vec![0.0; n_a * k_max * n];
-        for s in 0..n {
-            for a in 0..n_a {
-                for e in mdp.row_range(s, a) {
-                    let o = next[e] as isize - s as isize;
-                    let k = diagonals
-                        .offsets
-                        .binary_search(&o)
-                        .expect("every transition is on a diagonal of the pattern");
-                    out[(a * k_max + k) * n + s] += prob[e];
-                }
-            }
-        }
-        let offsets = diagonals.offsets.clone();
-        let used = (0..n_a)
-            .map(|a| {
-                (0..k_max)
-                    .filter(|&k| {
-                        out[(a * k_max + k) * n..(a * k_max + k + 1) * n]
-                            .iter()
-                            .any(|&p| p != 0.0)
-                    })
-                    .collect()
-            })
-            .collect();
-        Some(DiagonalTransitions {
-            used,
-            front: (-offsets.iter().copied().min().unwrap_or(0)).max(0) as usize,
-            back: offsets.iter().copied().max().unwrap_or(0).max(0) as usize,
-            offsets,
-            prob: out,
-        })
-    }
-}
-
-/// The transitions as a table padded to the longest row, action-major: entry `k` of pair
-/// `(s, a)` at `(a * width + k) * S + s`; padding has probability 0 (and next state `s`).
-#[derive(Debug, Clone)]
-struct Ell {
-    width: usize,
-    next: Vec<usize>,
-    prob: Vec<f64>,
-}
-
-impl Ell {
-    fn new(mdp: &Mdp) -> Ell {
-        let (n, n_a) = (mdp.n_states(), mdp.n_actions());
-        let width = (0..n)
-            .flat_map(|s| (0..n_a).map(move |a| (s, a)))
-            .map(|(s, a)| mdp.row_range(s, a).len())
-            .max()
-            .unwrap_or(0);
-        let (next, prob, _) = mdp.transition_arrays();
-        let mut ell = Ell {
-            width,
-            next: (0..n_a * width).flat_map(|_| 0..n).collect(),
-            prob: vec![0.0; n_a * width * n],
-        };
-        for s in 0..n {
-            for a in 0..n_a {
-                for (k, e) in mdp.row_range(s, a).enumerate() {
-                    let at = (a * width + k) * n + s;
-                    ell.next[at] = next[e];
-                    ell.prob[at] = prob[e];
-                }
-            }
-        }
-        ell
-    }
-}
-
-fn deterministic_next(mdp: &Mdp) -> Option<Vec<usize>> {
-    let (next, _, _) = mdp.transition_arrays();
-    let (n, n_a) = (mdp.n_states(), mdp.n_actions());
-    let mut out = vec![0; n * n_a];
-    for s in 0..n {
-        for a in 0..n_a {
-            let r = mdp.row_range(s, a);
-            match r.len() {
-                0 => {}
-                1 => out[a * n + s] = next[r.start],
-                _ => return None,
-            }
-        }
-    }
-    Some(out)
-}
-
-multiversion! {
-/// P_pi(s, s + o_k) = sum_a pi(a|s) T(s + o_k | s, a), diagonal by diagonal over the actions
-/// that use it, written to the pattern slots.
-fn policy_matrix_by_diagonal / policy_matrix_by_diagonal_with(
-    t: &DiagonalTransitions,
-    diagonals: &crate::mdp::Diagonals,
-    policy_t: &[f64],
-    n: usize,
-    out: &mut [f64],
-) {
-    let k_max = t.offsets.len();
-    let mut acc = vec![0.0; n];
-    for k in 0..k_max {
-        acc.fill(0.0);
-        for (a, used) in t.used.iter().enumerate() {
-            if !used.contains(&k) {
-                continue;
-            }
-            let at = (a * k_max + k) * n;
-            for ((x, &p), &q) in acc
-                .iter_mut()
-                .zip(&policy_t[a * n..(a + 1) * n])
-                .zip(&t.prob[at..at + n])
-            {
-                *x += p * q;
-            }
-        }
-        for (&e, &x) in diagonals.slot[k * n..(k + 1) * n].iter().zip(&acc) {
-            if e != crate::mdp::Diagonals::ABSENT {
-                out[e] = x;
-            }
-        }
-    }
-}
-}
-
-/// Values of P_pi(s, s') = sum_a pi(a|s) T(s'|s,a) on the MDP's policy pattern.
-pub fn fill_policy_matrix(mdp: &Mdp, policy: &[f64], out: &mut [f64]) {
-    out.fill(0.0);
-    let n_a = mdp.n_actions();
-    let (_, prob, slot) = mdp.transition_arrays();
-    for s in 0..mdp.n_states() {
-        for a in 0..n_a {
-            let pi = policy[s * n_a + a];
-            if pi == 0.0 {
-                continue;
-            }
-            for e in mdp.row_range(s, a) {
-                out[slot[e]] += pi * prob[e];
-            }
-        }
-    }
-}
-
-/// A deterministic policy: one action per state.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DeterministicPolicy {
-    pub action: Vec<usize>,
-    /// Optimal state values V*(s).
-    pub value: Vec<f64>,
-}
-
-impl DeterministicPolicy {
-    /// As a `[S * A]` probability table.
-    pub fn to_table(&self, n_actions: usize) -> Vec<f64> {
-        let mut t = vec![0.0; self.action.len() * n_actions];
-        for (s, &a) in self.action.iter().enumerate() {
-            t[s * n_actions + a] = 1.0;
-        }
-        t
-    }
-}
-
-/// Hard value iteration, V(s) = max_a Q(s, a), for the expert's optimal policy. Ties (Q within
-/// 1e-9 * (1 + |max|) of the best) go to the lowest action index, so the policy is reproducible.
-/// Stops as the soft solve does (module docs: `tol`, or f64's resolution at ||V||); the
-/// available pairs' rewards must be finite, and a value that overflows is an error.
-pub fn optimal_policy(
-    mdp: &Mdp,
-    reward: &[f64],
-    params: SoftVi,
-) -> Result<DeterministicPolicy, IrlError> {
-    let gamma = mdp.gamma();
-    let (n, n_a) = (mdp.n_states(), mdp.n_actions());
-    if reward.len() != n * n_a {
-        return Err(IrlError::RewardLength {
-            expected: n * n_a,
-            got: reward.len(),
-        });
-    }
-    for s in 0..n {
-        for a in mdp.available_actions(s) {
-            let r = reward[s * n_a + a];
-            if !r.is_finite() {
-                return Err(IrlError::NonFiniteResult {
-                    quantity: "reward r(s, a), index s * A + a",
-                    index: s * n_a + a,
-                    value: r,
-                });
-            }
-        }
-    }
-    let tol_stop = params.tol * (1.0 - gamma);
-    let resolution = resolution(mdp);
-    let mut v = vec![0.0; n];
-    let mut q = vec![f64::NEG_INFINITY; n * n_a];
-    let mut converged = false;
-    let (mut last, mut stop) = (f64::INFINITY, tol_stop);
-    for _ in 0..params.max_iter {
-        let mut res: f64 = 0.0;
-        let mut next_v = vec![f64::NEG_INFINITY; n];
-        for s in 0..n {
-            for a in mdp.available_actions(s) {
-                let ev: f64 = mdp.transitions(s, a).map(|(t, p)| p * v[t]).sum();
-                let x = reward[s * n_a + a] + gamma * ev;
-                q[s * n_a + a] = x;
-                next_v[s] = next_v[s].max(x);
-            }
-            res = res.max((next_v[s] - v[s]).abs());
-        }
-        v = next_v;
-        let scale = finite_max_abs("optimal value V*(s), index s", &v)?;
-        stop = tol_stop.max(resolution * scale);
-        last = res;
-        if res <= stop {
-            converged = true;
-            break;
-        }
-    }
-    if !converged {
-        return Err(IrlError::NotConverged {
-            iterations: params.max_iter,
-            residual: last,
-            tol: stop,
-        });
-    }
-    let action = (0..n)
-        .map(|s| {
-            let row = &q[s * n_a..(s + 1) * n_a];
-            let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let tie = 1e-9 * (1.0 + best.abs());
-            row.iter()
-                .position(|&x| x >= best - tie)
-                .expect("a state has an available action")
-        })
-        .collect();
-    Ok(DeterministicPolicy { action, value: v })
 }

@@ -5,6 +5,10 @@
 //! (sigma 2.5 cells), normalised to sum to 1 in every cell, so a reward map is a smooth
 //! interpolation of 16 block values. The three maps differ in character: one goal region,
 //! several goals of different worth, and a goal behind dangerous zones.
+//!
+//! The features are a choice ([`Features`], default [`Features::Rbf16`], the above): one-hot
+//! per cell (400) or one-hot of the cell's 5x5 block (16) are the others, each map's true
+//! weights expressed in them ([`GridMap::true_weights_in`]).
 
 use ndarray::{Array2, Array3};
 
@@ -19,6 +23,72 @@ pub const RBF_SIGMA_CELLS: f64 = 2.5;
 pub const GAMMA: f64 = 0.9;
 /// Length of every demonstration (steps t = 0..H-1).
 pub const HORIZON: usize = 40;
+
+/// The gridworlds' state features phi(s), and with them what a true weight vector means.
+/// The default is the paper-like [`Features::Rbf16`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, PartialOrd, Ord, Hash)]
+pub enum Features {
+    /// 16 normalised Gaussian RBFs on the 4x4 block lattice ([`state_features`]); w* = the
+    /// map's block values with ||w*||_1 = 1 ([`GridMap::true_weights`]).
+    #[default]
+    Rbf16,
+    /// One feature per cell (d = 400, phi(s) = e_s). w*_s = the reward rbf16's w* gives cell s,
+    /// <w*_rbf16, phi_rbf16(s)>: the same reward function as [`Features::Rbf16`] (so the same
+    /// expert and soft policy of w*), in a basis that can express any reward;
+    /// ||w*||_1 = sum_s |r(s)| (not 1: see the task's `w_star_scale`).
+    OneHot,
+    /// One-hot of the cell's 5x5 block (d = 16, block (i, j) is feature 4 i + j, row-major
+    /// as the RBF lattice). w* = the map's block values with ||w*||_1 = 1, the same vector as
+    /// rbf16's: the reward is piecewise constant, each cell getting its block's value.
+    Blocks16,
+}
+
+impl Features {
+    pub const ALL: [Features; 3] = [Features::Rbf16, Features::OneHot, Features::Blocks16];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Features::Rbf16 => "rbf16",
+            Features::OneHot => "onehot",
+            Features::Blocks16 => "blocks16",
+        }
+    }
+
+    /// Parse `rbf16`, `onehot` or `blocks16` (the inverse of [`Features::name`]).
+    pub fn parse(name: &str) -> Option<Features> {
+        Features::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    /// Number of features d.
+    pub fn dim(self) -> usize {
+        match self {
+            Features::Rbf16 | Features::Blocks16 => BLOCKS * BLOCKS,
+            Features::OneHot => SIZE * SIZE,
+        }
+    }
+
+    /// phi(s) `[S, d]` of these features.
+    pub fn state_features(self) -> Array2<f64> {
+        match self {
+            Features::Rbf16 => state_features(),
+            Features::OneHot => Array2::eye(SIZE * SIZE),
+            Features::Blocks16 => {
+                let mut phi = Array2::zeros((SIZE * SIZE, BLOCKS * BLOCKS));
+                for s in 0..SIZE * SIZE {
+                    phi[[s, block_of(s)]] = 1.0;
+                }
+                phi
+            }
+        }
+    }
+}
+
+/// The feature lattice's block (row-major, 0..16) of a state's cell.
+pub fn block_of(state: usize) -> usize {
+    let (r, c) = cell_of(state);
+    let side = SIZE / BLOCKS;
+    (r / side) * BLOCKS + c / side
+}
 
 /// Which of the three reward maps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,11 +132,22 @@ impl GridMap {
         v
     }
 
-    /// The true weights w*, normalised so that ||w*||_1 = 1.
+    /// The true weights w* in the rbf16 features, normalised so that ||w*||_1 = 1.
     pub fn true_weights(self) -> Vec<f64> {
         let v = self.block_values();
         let l1: f64 = v.iter().map(|x| x.abs()).sum();
         v.iter().map(|x| x / l1).collect()
+    }
+
+    /// The true weights in `features` (see [`Features`]): rbf16 and blocks16 take
+    /// [`GridMap::true_weights`] itself, onehot the reward rbf16's w* gives each cell (the
+    /// entries of [`reward_map`] in state order).
+    pub fn true_weights_in(self, features: Features) -> Vec<f64> {
+        let w = self.true_weights();
+        match features {
+            Features::Rbf16 | Features::Blocks16 => w,
+            Features::OneHot => reward_map(&w).iter().copied().collect(),
+        }
     }
 }
 
@@ -130,7 +211,13 @@ pub fn demo_starts() -> Vec<usize> {
 /// The gridworld MDP (deterministic moves), with start distribution uniform over
 /// [`demo_starts`]. The reward map is chosen by the weights, see [`GridMap::true_weights`].
 pub fn gridworld() -> Result<Mdp, MdpError> {
-    let phi = state_features();
+    gridworld_with(Features::Rbf16)
+}
+
+/// [`gridworld`] with the state features `features` (the weights then mean what
+/// [`GridMap::true_weights_in`] says).
+pub fn gridworld_with(features: Features) -> Result<Mdp, MdpError> {
+    let phi = features.state_features();
     let d = phi.ncols();
     let n = SIZE * SIZE;
     let mut features = Array3::zeros((n, N_ACTIONS, d));
@@ -159,9 +246,15 @@ pub fn gridworld() -> Result<Mdp, MdpError> {
     .build()
 }
 
-/// The reward map r(cell) = <w, phi(cell)> as a `[20, 20]` array (row 0 at the top).
+/// The reward map r(cell) = <w, phi(cell)> of the rbf16 features as a `[20, 20]` array (row
+/// 0 at the top).
 pub fn reward_map(w: &[f64]) -> Array2<f64> {
-    let phi = state_features();
+    reward_map_in(Features::Rbf16, w)
+}
+
+/// [`reward_map`] of weights `w` in the features `features`.
+pub fn reward_map_in(features: Features, w: &[f64]) -> Array2<f64> {
+    let phi = features.state_features();
     let mut map = Array2::zeros((SIZE, SIZE));
     for s in 0..SIZE * SIZE {
         let (r, c) = cell_of(s);

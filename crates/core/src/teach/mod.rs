@@ -17,13 +17,17 @@
 //! - The batch baseline steps on the whole pool every step, for as many steps as the pool has
 //!   demonstrations.
 //!
+//! - w0 ~ U[-a, a]^d from the stream "w0" ([`initial_weights_in`]; a = 1, the default, is
+//!   [`initial_weights`]). Who demonstrates is the task's [`Expert`]; how the learner steps
+//!   and what it reports are [`TrainConfig`]'s optimizer, [`Normalise`] and `error_scale`.
+//!
 //! Pure: uses `mdp` and `irl`; must not import `experiment`, `io` or `cli`.
 
 pub mod task;
 pub mod train;
 
-pub use task::Task;
-pub use train::{FeatureEstimate, History, LearnerStart, TrainConfig, train};
+pub use task::{DemoPlan, Expert, Task};
+pub use train::{FeatureEstimate, History, LearnerStart, Normalise, TrainConfig, train};
 
 use rand::Rng;
 use rand::seq::SliceRandom;
@@ -64,6 +68,10 @@ pub enum TeachError {
     UnknownStrategy { name: String },
     #[error("SPIRL lambda step must be a finite number > 0, got {value} in {name:?}")]
     LambdaStep { name: String, value: f64 },
+    #[error(
+        "w0_range = {value} is invalid: expected a number > 0 with 2a finite (w0 ~ U[-a, a]^d)"
+    )]
+    W0Range { value: f64 },
 }
 
 impl Strategy {
@@ -98,7 +106,10 @@ impl Strategy {
         Ok(s)
     }
 
-    /// The canonical name (inverse of [`Strategy::parse`]).
+    /// The canonical name (inverse of [`Strategy::parse`]). SPIRL's lambda step prints as f64's
+    /// `Display` in [1e-4, 1e16) (spirl-0.01, spirl-0.1, spirl-1, as always) and in exponent
+    /// form outside it, where `Display` would write every zero (spirl-1e-300, not 300 zeros):
+    /// the switch-over of f64's `Debug`.
     pub fn name(&self) -> String {
         match self {
             Strategy::Teacher(Teacher::Random) => "random".into(),
@@ -108,7 +119,14 @@ impl Strategy {
             Strategy::Teacher(Teacher::AntiProbability) => "anti-p".into(),
             Strategy::Omniscient => "omniscient".into(),
             Strategy::Batch => "batch".into(),
-            Strategy::SelfPaced { lambda_step } => format!("spirl-{lambda_step}"),
+            Strategy::SelfPaced { lambda_step } => {
+                let debug = format!("{lambda_step:?}");
+                if debug.contains('e') {
+                    format!("spirl-{debug}")
+                } else {
+                    format!("spirl-{lambda_step}")
+                }
+            }
         }
     }
 
@@ -207,10 +225,30 @@ pub fn grow_lambda(lambda: f64, step: f64, min_loss: f64) -> f64 {
     if grown >= min_loss { grown } else { min_loss }
 }
 
-/// w0 of seed index `i`: uniform in [-1, 1]^d from the stream "w0".
+/// w0 of seed index `i`: uniform in [-1, 1]^d from the stream "w0" (the default
+/// [`DEFAULT_W0_RANGE`] of [`initial_weights_in`], the same bits).
 pub fn initial_weights(seed: u64, i: usize, d: usize) -> Vec<f64> {
     let mut rng = crate::seed::stream(seed, "w0", i as u64);
     (0..d).map(|_| rng.gen_range(-1.0..1.0)).collect()
+}
+
+/// The default half-width a of w0's range, 1 (the paper's U[-1, 1]^d).
+pub const DEFAULT_W0_RANGE: f64 = 1.0;
+
+/// w0 of seed index `i`: uniform in [-a, a]^d from the stream "w0", `a` = `w0_range` > 0
+/// with 2a finite (the width of the range). At a = 1 these are [`initial_weights`]' bits (the same draws and the same
+/// arithmetic).
+pub fn initial_weights_in(
+    seed: u64,
+    i: usize,
+    d: usize,
+    w0_range: f64,
+) -> Result<Vec<f64>, TeachError> {
+    if !((2.0 * w0_range).is_finite() && w0_range > 0.0) {
+        return Err(TeachError::W0Range { value: w0_range });
+    }
+    let mut rng = crate::seed::stream(seed, "w0", i as u64);
+    Ok((0..d).map(|_| rng.gen_range(-w0_range..w0_range)).collect())
 }
 
 #[cfg(test)]
@@ -228,9 +266,23 @@ mod tests {
             "omniscient",
             "batch",
             "spirl-0.01",
+            "spirl-0.1",
             "spirl-1",
         ] {
             assert_eq!(Strategy::parse(n).unwrap().name(), n);
+        }
+        // Extreme lambda steps print compactly and still round-trip.
+        for (n, want) in [
+            ("spirl-1e-300", "spirl-1e-300"),
+            ("spirl-0.000001", "spirl-1e-6"),
+            ("spirl-2.5e-7", "spirl-2.5e-7"),
+            ("spirl-1e20", "spirl-1e20"),
+            ("spirl-0.0001", "spirl-0.0001"),
+            ("spirl-100", "spirl-100"),
+        ] {
+            let s = Strategy::parse(n).unwrap();
+            assert_eq!(s.name(), want);
+            assert_eq!(Strategy::parse(want).unwrap(), s);
         }
         assert!(matches!(
             Strategy::parse("spirl--0.1"),

@@ -6,6 +6,11 @@
 //! teacher (`train_omniscient`), SPIRL's Algorithm 3 (`train_self_paced`) and the batch
 //! baseline (`train_batch`). What they share, the learner's solve, its step and the
 //! measurements, is `OnlineRun`.
+//!
+//! Two choices scale what the learner sees and what is reported ([`TrainConfig`]):
+//! [`Normalise`] (default none) multiplies every feature expectation by (1 - gamma), in the
+//! gradient and in both error metrics, and `error_scale` (default 1) multiplies the reported
+//! errors only. The optimizer is [`TrainConfig::rate`] (default the paper's eta_t = 1/t).
 
 use rand::Rng;
 
@@ -15,7 +20,7 @@ use crate::irl::occupancy::{
     Horizon, feature_expectation_mc, features_from_each_start, features_from_visitation,
     visitation_finite,
 };
-use crate::irl::{IrlError, LearningRate, MaxEntLearner, SoftVi};
+use crate::irl::{IrlError, MaxEntLearner, Optimizer, SoftVi};
 
 /// How the learner computes its own feature expectation mu_pi_wt.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -46,12 +51,51 @@ pub enum LearnerStart {
     Global,
 }
 
+/// How feature expectations are normalised, in the learner's gradient and in the reported
+/// errors alike. The default is [`Normalise::None`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, PartialOrd, Ord, Hash)]
+pub enum Normalise {
+    /// mu = E[sum_t gamma^t phi(s_t, a_t)] as it is.
+    #[default]
+    None,
+    /// mu times (1 - gamma), a weighted average of phi (sum_t (1 - gamma) gamma^t = 1 for
+    /// H = infinity): the gradient g_t = (1 - gamma) (mu_Xi_t - mu_pi_wt) and both errors are
+    /// (1 - gamma) times their unnormalised values.
+    Discount,
+}
+
+impl Normalise {
+    pub const ALL: [Normalise; 2] = [Normalise::None, Normalise::Discount];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Normalise::None => "none",
+            Normalise::Discount => "discount",
+        }
+    }
+
+    /// Parse `none` or `discount` (the inverse of [`Normalise::name`]).
+    pub fn parse(name: &str) -> Option<Normalise> {
+        Normalise::ALL.into_iter().find(|n| n.name() == name)
+    }
+
+    /// The factor on feature expectations at discount `gamma`: 1 or 1 - gamma.
+    pub fn factor(self, gamma: f64) -> f64 {
+        match self {
+            Normalise::None => 1.0,
+            Normalise::Discount => 1.0 - gamma,
+        }
+    }
+}
+
 /// Everything that happened in one training run.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct History {
-    /// ||mu_pi_w - mu_pi*||_2 at w_0, w_1, ..., w_T.
+    /// ||mu_pi_w - mu_pi*||_2 at w_0, w_1, ..., w_T (times the normalisation's factor and
+    /// `error_scale`).
     pub feature_error: Vec<f64>,
-    /// <w*, mu_pi* - mu_pi_w> at w_0, ..., w_T.
+    /// <w*, mu_pi* - mu_pi_w> at w_0, ..., w_T (times the normalisation's factor and
+    /// `error_scale`).
     pub reward_error: Vec<f64>,
     /// Demonstrations stepped on at each step (the batch learner's are all of them, not listed).
     pub taken: Vec<Vec<usize>>,
@@ -65,20 +109,44 @@ pub struct History {
     pub solver_work: crate::irl::soft_vi::SolveStats,
 }
 
-/// Learner and measurement settings of a training run.
+/// Learner and measurement settings of a training run. [`TrainConfig::default`] is the
+/// paper's setting with [`SoftVi::default`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrainConfig {
     pub soft_vi: SoftVi,
+    /// How mu_pi_wt is computed, default exact.
     pub estimate: FeatureEstimate,
-    pub rate: LearningRate,
+    /// The optimizer ([`Optimizer`], also named `LearningRate`), default the paper's
+    /// eta_t = 1/t.
+    pub rate: Optimizer,
+    /// Where mu_pi_wt starts, default the minibatch's starts.
     pub learner_start: LearnerStart,
-    /// Keep w_t of every step in the history.
+    /// Keep w_t of every step in the history, default false.
     pub keep_weights: bool,
+    /// The feature expectations' normalisation, in the gradient and the errors, default none.
+    pub normalise: Normalise,
+    /// A factor on the reported errors only (not the gradient), finite and > 0, default 1.
+    pub error_scale: f64,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            soft_vi: SoftVi::default(),
+            estimate: FeatureEstimate::default(),
+            rate: Optimizer::default(),
+            learner_start: LearnerStart::default(),
+            keep_weights: false,
+            normalise: Normalise::default(),
+            error_scale: 1.0,
+        }
+    }
 }
 
 /// Train from `w0` with `strategy`. `order_rng` shuffles the random teacher's order,
 /// `rollout_rng` drives Monte-Carlo feature expectations. A Monte-Carlo estimate needs 1 to
-/// [`MAX_MC_ROLLOUTS`] rollouts, SPIRL a finite lambda step > 0.
+/// [`MAX_MC_ROLLOUTS`] rollouts, SPIRL a finite lambda step > 0, the optimizer valid values
+/// ([`Optimizer::check`]) and `error_scale` a finite number > 0.
 pub fn train(
     task: &Task,
     strategy: Strategy,
@@ -96,6 +164,14 @@ pub fn train(
             expected: "between 1 and 10^6 (MAX_MC_ROLLOUTS); use the exact estimate beyond",
         });
     }
+    if !(config.error_scale.is_finite() && config.error_scale > 0.0) {
+        return Err(IrlError::Parameter {
+            name: "error_scale",
+            value: config.error_scale,
+            expected: "a finite number > 0",
+        });
+    }
+    config.rate.check()?;
     if let Strategy::SelfPaced { lambda_step } = strategy
         && !(lambda_step.is_finite() && lambda_step > 0.0)
     {
@@ -268,10 +344,11 @@ impl<'t> OnlineRun<'t> {
         Ok(())
     }
 
-    /// Measure both errors at w_t, then take the step w_{t+1} = w_t + eta_t (mu_Xi_t - mu_pi_wt)
-    /// on the minibatch `batch` (indices into the pool), with mu_pi_wt from the minibatch's
-    /// starts or from P0 (`TrainConfig::learner_start`), exact or by Monte-Carlo. Needs a
-    /// [`OnlineRun::solve`] at w_t first.
+    /// Measure both errors at w_t, then take the optimizer's step on
+    /// g_t = c (mu_Xi_t - mu_pi_wt) (c the normalisation's factor; for SGD
+    /// w_{t+1} = w_t + eta_t g_t) on the minibatch `batch` (indices into the pool), with
+    /// mu_pi_wt from the minibatch's starts or from P0 (`TrainConfig::learner_start`), exact
+    /// or by Monte-Carlo. Needs a [`OnlineRun::solve`] at w_t first.
     fn step(&mut self, batch: &[usize], rollout_rng: &mut impl Rng) -> Result<(), IrlError> {
         let (task, config) = (self.task, self.config);
         let mdp = &task.mdp;
@@ -285,7 +362,7 @@ impl<'t> OnlineRun<'t> {
         };
         let visits = visitation_finite(mdp, &self.p_values, &starts, task.horizon);
         let mu_all = features_from_visitation(mdp, &self.policy, &visits[0]);
-        record_errors(&mut self.history, task, &mu_all);
+        record_errors(&mut self.history, task, config, &mu_all);
         let mu_learner = match config.estimate {
             FeatureEstimate::Exact if same_start => mu_all,
             FeatureEstimate::Exact => features_from_visitation(mdp, &self.policy, &visits[1]),
@@ -299,7 +376,8 @@ impl<'t> OnlineRun<'t> {
             ),
         };
         let mu_demos = minibatch_features(task, batch);
-        self.learner.step(&mu_demos, &mu_learner)?;
+        let grad = gradient(task, config, &mu_demos, &mu_learner);
+        self.learner.step_gradient(&grad)?;
         if config.keep_weights {
             self.history.weights.push(self.learner.weights().to_vec());
         }
@@ -307,9 +385,10 @@ impl<'t> OnlineRun<'t> {
     }
 
     /// The omniscient teacher's choice at w_t: the position in `remaining` of the
-    /// demonstration xi minimising ||w_t + eta_t (mu_xi - mu_pi_wt) - w*||^2, with mu_pi_wt
-    /// from xi's own start (or from P0 under [`LearnerStart::Global`]); the first of equals.
-    /// Needs a [`OnlineRun::solve`] at w_t first.
+    /// demonstration xi minimising ||w_{t+1}(xi) - w*||^2, w_{t+1}(xi) the learner's
+    /// [`MaxEntLearner::preview`] of its step on xi (w_t + eta_t (mu_xi - mu_pi_wt) for SGD),
+    /// with mu_pi_wt from xi's own start (or from P0 under [`LearnerStart::Global`]); the
+    /// first of equals. Needs a [`OnlineRun::solve`] at w_t first.
     fn omniscient_choice(&self, remaining: &[usize]) -> usize {
         let (task, config) = (self.task, self.config);
         let mdp = &task.mdp;
@@ -320,16 +399,17 @@ impl<'t> OnlineRun<'t> {
             let visits = visitation_finite(mdp, &self.p_values, &[mdp.start()], h);
             features_from_visitation(mdp, &self.policy, &visits[0])
         });
-        let eta = config.rate.eta(self.learner.steps() + 1);
-        let w = self.learner.weights();
         let score = |i: usize| -> f64 {
             let s0 = task.demos[i]
                 .start_state()
                 .expect("demonstrations are not empty");
             let m = global.as_deref().unwrap_or(&each[s0 * d..(s0 + 1) * d]);
+            let next = self
+                .learner
+                .preview(&gradient(task, config, &task.demo_features[i], m));
             (0..d)
                 .map(|k| {
-                    let x = w[k] + eta * (task.demo_features[i][k] - m[k]) - task.true_weights[k];
+                    let x = next[k] - task.true_weights[k];
                     x * x
                 })
                 .sum()
@@ -347,7 +427,7 @@ impl<'t> OnlineRun<'t> {
         let mdp = &self.task.mdp;
         let visits = visitation_finite(mdp, &self.p_values, &[mdp.start()], self.task.horizon);
         let mu = features_from_visitation(mdp, &self.policy, &visits[0]);
-        record_errors(&mut self.history, self.task, &mu);
+        record_errors(&mut self.history, self.task, self.config, &mu);
         self.history.final_weights = self.learner.weights().to_vec();
         self.history.solver_work = self.learner.solver().totals();
         Ok(self.history)
@@ -382,11 +462,29 @@ fn minibatch_features(task: &Task, batch: &[usize]) -> Vec<f64> {
     mu_demos
 }
 
-fn record_errors(history: &mut History, task: &Task, mu: &[f64]) {
+/// The learner's gradient g = c (mu_demos - mu_learner), c the normalisation's factor (the
+/// bare difference under [`Normalise::None`]).
+fn gradient(task: &Task, config: &TrainConfig, mu_demos: &[f64], mu_learner: &[f64]) -> Vec<f64> {
+    let diff = mu_demos.iter().zip(mu_learner).map(|(d, l)| d - l);
+    match config.normalise {
+        Normalise::None => diff.collect(),
+        Normalise::Discount => {
+            let c = config.normalise.factor(task.mdp.gamma());
+            diff.map(|g| c * g).collect()
+        }
+    }
+}
+
+/// Both errors of the learner's mu against the expert's, times the normalisation's factor
+/// (the errors of the normalised mu's: both metrics are linear in a common factor on mu) and
+/// `error_scale`; at the defaults both factors are 1 and the products exact.
+fn record_errors(history: &mut History, task: &Task, config: &TrainConfig, mu: &[f64]) {
+    let c = config.normalise.factor(task.mdp.gamma());
+    let scale = config.error_scale;
     history
         .feature_error
-        .push(feature_error(mu, &task.expert_features));
+        .push(feature_error(mu, &task.expert_features) * c * scale);
     history
         .reward_error
-        .push(reward_error(&task.true_weights, &task.expert_features, mu));
+        .push(reward_error(&task.true_weights, &task.expert_features, mu) * c * scale);
 }

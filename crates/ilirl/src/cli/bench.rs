@@ -17,10 +17,14 @@ use ilirl_core::teach::{FeatureEstimate, LearnerStart, Strategy, Teacher, TrainC
 /// Example: cargo run --release -- bench --runs 50
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Training runs to time per strategy.
+    /// Training runs to time per strategy, 1 to 10000 (the inner loops are timed over 40 times
+    /// as many calls).
     #[arg(long, default_value_t = 50)]
     runs: usize,
 }
+
+/// Most `--runs`: 10^4 runs of every strategy and start take hours already.
+pub const MAX_RUNS: usize = 10_000;
 
 fn time<T>(n: usize, mut f: impl FnMut(usize) -> T) -> f64 {
     let t = Instant::now();
@@ -32,7 +36,10 @@ fn time<T>(n: usize, mut f: impl FnMut(usize) -> T) -> f64 {
 
 impl BenchArgs {
     pub fn run(self) -> anyhow::Result<()> {
-        let runs = self.runs.max(1);
+        let runs = self.runs;
+        if !(1..=MAX_RUNS).contains(&runs) {
+            anyhow::bail!("--runs must be between 1 and {MAX_RUNS}, got {runs}");
+        }
         let soft_vi = SoftViParams {
             tol: DEFAULT_TOL,
             ..SoftViParams::default()
@@ -61,6 +68,7 @@ impl BenchArgs {
                     rate: LearningRate::InverseT,
                     learner_start: start,
                     keep_weights: false,
+                    ..TrainConfig::default()
                 };
                 for strategy in [
                     Strategy::Teacher(Teacher::Random),
@@ -128,7 +136,7 @@ fn kernels(soft_vi: ilirl_core::irl::SoftVi, runs: usize) -> anyhow::Result<()> 
     let (row_start, cols) = mdp.policy_pattern();
     let ordering = BandOrdering::for_pattern(mdp.n_states(), row_start, cols);
     let mut lu = BandLu::new(&ordering);
-    let reps = runs * 40;
+    let reps = runs.saturating_mul(40);
     outln!(
         "grid1  inner loops, us per call ({reps} calls): warm solve at the same reward (a zero first-order step, one Bellman evaluation) | banded LU factorisation (bandwidths {:?}) | LU solve | visitation, H = {}",
         ordering.bandwidths(),

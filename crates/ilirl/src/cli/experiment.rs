@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::paper::write_part;
-use super::{parse_learner_start, progress, with_threads};
+use super::{Pool, parse_learner_start, progress};
 use crate::experiment::rerun_log;
 use crate::experiment::run::ExperimentResult;
 use crate::experiment::shard::{self, Fingerprint, Part, Shard};
@@ -40,7 +40,8 @@ pub struct ExperimentArgs {
     /// Probability that a move is random, for teacher and learner, in [0, 1].
     #[arg(long, default_value_t = 0.0)]
     slip: f64,
-    /// Estimate the learner's feature expectation from this many rollouts (exact if absent).
+    /// Estimate the learner's feature expectation from this many rollouts, 1 to 10^6 (exact if
+    /// absent).
     #[arg(long)]
     mc_rollouts: Option<usize>,
     /// Where the learner's own feature expectation starts: minibatch (its demonstrations'
@@ -51,7 +52,7 @@ pub struct ExperimentArgs {
     /// ||B(V) - V||_inf <= tol * (1 - gamma); the default stops at a residual of 1e-8).
     #[arg(long, default_value_t = crate::experiment::run::DEFAULT_TOL)]
     tol: f64,
-    /// Worker threads (default: all cores). Results do not depend on it.
+    /// Worker threads, 1 to 1024 (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// Write the summary JSON here.
@@ -82,6 +83,7 @@ impl ExperimentArgs {
             keep_weights,
         };
         let whole = params.clone().check()?;
+        let pool = Pool::new(self.threads)?;
         let properties = format!("{whole:?}");
         let experiment = shard::restrict(whole, self.shard);
         if let Some(s) = self.shard {
@@ -89,7 +91,7 @@ impl ExperimentArgs {
         }
         let started = std::time::Instant::now();
         let bar = progress::bar(experiment.n_runs(), experiment.env.name());
-        let result = with_threads(self.threads, || run(&experiment, &|| bar.inc(1)))??;
+        let result = pool.install(|| run(&experiment, &|| bar.inc(1)))?;
         bar.finish_and_clear();
         eprintln!(
             "{} training runs in {:.2} s",

@@ -7,7 +7,7 @@ use clap::{Args, Subcommand};
 use serde::Serialize;
 
 use ilirl_core::env::{EnvName, Variant, build_task};
-use ilirl_core::irl::occupancy::feature_expectation;
+use ilirl_core::irl::occupancy::try_feature_expectation;
 use ilirl_core::irl::{Horizon, SoftSolver, SoftViParams};
 use ilirl_io::{atomic, mdp_json};
 
@@ -32,6 +32,9 @@ pub struct ExportArgs {
 /// Solve an MDP JSON file by soft value iteration for given weights; prints
 /// {"value": [S], "policy": [S][A], "feature_expectation": [d]} (policy 0 on unavailable
 /// actions; the feature expectation from the file's start distribution over its horizon).
+/// A result that is not finite (weights or features too large for f64) is an error, exit 2.
+/// Standard error names the method that solved it: `newton (banded LU)`, or `sweeps` when
+/// the banded LU would not fit in memory or cost more than value iteration's sweeps.
 ///
 /// Example: ilirl mdp solve grid1.json --weights 0.1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0.9
 #[derive(Debug, Args)]
@@ -43,6 +46,33 @@ pub struct SolveArgs {
     /// Bound on the error of the policy probabilities.
     #[arg(long, default_value_t = 1e-8)]
     tol: f64,
+    /// Most memory reading and solving the file may take: bytes, or a number with KiB, MiB,
+    /// GiB or TiB (sizes over it are refused before they allocate).
+    #[arg(long, default_value = "4GiB", value_parser = parse_bytes)]
+    max_memory: u64,
+}
+
+/// `4GiB`, `512MiB`, `1.5GiB` or a plain byte count.
+fn parse_bytes(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let (num, unit) = t.split_at(t.find(|c: char| c.is_ascii_alphabetic()).unwrap_or(t.len()));
+    let scale: u64 = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1,
+        "k" | "kib" => 1 << 10,
+        "m" | "mib" => 1 << 20,
+        "g" | "gib" => 1 << 30,
+        "t" | "tib" => 1 << 40,
+        other => return Err(format!("unknown unit {other:?} (use KiB, MiB, GiB or TiB)")),
+    };
+    let x: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?} is not a size such as 4GiB"))?;
+    let bytes = x * scale as f64;
+    if !(bytes.is_finite() && bytes >= 1.0 && bytes < u64::MAX as f64) {
+        return Err(format!("{text:?} is not a size between 1 byte and 16 EiB"));
+    }
+    Ok(bytes as u64)
 }
 
 impl MdpCommand {
@@ -90,10 +120,21 @@ struct Solution {
 
 impl SolveArgs {
     fn run(self) -> anyhow::Result<()> {
+        if !(self.tol.is_finite() && self.tol > 0.0) {
+            bail!("--tol must be a finite number > 0, got {}", self.tol);
+        }
         let name = self.file.display().to_string();
+        let budget = mdp_json::MemoryBudget {
+            max_bytes: self.max_memory,
+        };
+        let len = std::fs::metadata(&self.file)
+            .with_context(|| format!("{name}: cannot read"))?
+            .len();
+        mdp_json::check_text_len(len, budget).with_context(|| format!("{name}: bad MDP file"))?;
         let text =
             std::fs::read_to_string(&self.file).with_context(|| format!("{name}: cannot read"))?;
-        let file = mdp_json::parse(&text).with_context(|| format!("{name}: bad MDP file"))?;
+        let file = mdp_json::parse_with_budget(&text, budget)
+            .with_context(|| format!("{name}: bad MDP file"))?;
         let mdp = &file.mdp;
         let weights = match (self.weights, &file.true_weights) {
             (Some(w), _) => w,
@@ -110,23 +151,29 @@ impl SolveArgs {
         if let Some(i) = weights.iter().position(|w| !w.is_finite()) {
             bail!("--weights entry {i} is not finite");
         }
-        if !(self.tol.is_finite() && self.tol > 0.0) {
-            bail!("--tol must be a finite number > 0, got {}", self.tol);
-        }
         // |d log pi| <= 2 * value error <= 2 * residual / (1 - gamma), and pi <= 1.
         let residual_tol = self.tol * (1.0 - mdp.gamma()) / 2.0;
         let params = SoftViParams {
             tol: residual_tol,
             ..SoftViParams::default()
         }
-        .check()?;
+        .check()
+        .with_context(|| format!("--tol {}", self.tol))?;
         let mut solver = SoftSolver::new(mdp, params);
         solver
             .solve(&mdp.reward(&weights))
             .with_context(|| format!("{name}: solving"))?;
         let n_a = mdp.n_actions();
         let policy = solver.policy();
-        let mu = feature_expectation(mdp, policy, mdp.start(), file.horizon);
+        let mu = try_feature_expectation(mdp, policy, mdp.start(), file.horizon)
+            .with_context(|| format!("{name}: feature expectation"))?;
+        let stats = solver.stats();
+        eprintln!(
+            "{name}: solved by {}: {} Bellman evaluations, {} factorisations",
+            stats.method.name(),
+            stats.bellman_evaluations,
+            stats.factorisations
+        );
         let out = Solution {
             value: solver.value().to_vec(),
             policy: policy.chunks(n_a).map(<[f64]>::to_vec).collect(),

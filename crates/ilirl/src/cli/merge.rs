@@ -32,6 +32,14 @@ pub struct MergeArgs {
 impl MergeArgs {
     pub fn run(self) -> anyhow::Result<()> {
         let started = std::time::Instant::now();
+        let first = self
+            .parts
+            .first()
+            .map(|p| shard::Part::read(p))
+            .transpose()?;
+        if first.is_some_and(|p| p.fingerprint.command == "robot") {
+            return self.robot();
+        }
         let joined = shard::join(&self.parts)?;
         let f = &joined.fingerprint;
         if self.out.is_some() && !f.keep_weights {
@@ -97,5 +105,22 @@ impl MergeArgs {
             }
             other => anyhow::bail!("parts of `ilirl {other}` cannot be merged"),
         }
+    }
+
+    /// Join the parts of `ilirl robot --shard`: the summary and the experiment's table.
+    fn robot(&self) -> anyhow::Result<()> {
+        if self.out.is_some() {
+            anyhow::bail!(
+                "--out: a robot sweep's recording is written by the unsharded `ilirl robot` \
+                 (the shards write none); merge robot parts with --summary only"
+            );
+        }
+        let (summary, bytes) = crate::robot_experiment::summary::join(&self.parts)?;
+        out!("{}", experiment::render(&summary))?;
+        if let Some(path) = &self.summary {
+            ilirl_io::atomic::write_bytes(path, &bytes)?;
+            eprintln!("summary written to {}", path.display());
+        }
+        Ok(())
     }
 }

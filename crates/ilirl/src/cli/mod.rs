@@ -24,12 +24,14 @@ macro_rules! out {
 mod bench;
 mod check;
 mod experiment;
+mod fuzz;
 mod mdp;
 mod merge;
 mod paper;
 mod progress;
 mod robot;
 mod simulate;
+mod sweep;
 
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
@@ -50,6 +52,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     Experiment(experiment::ExperimentArgs),
+    Fuzz(fuzz::FuzzArgs),
     Paper(paper::PaperArgs),
     #[command(subcommand)]
     Mdp(mdp::MdpCommand),
@@ -57,6 +60,7 @@ enum Command {
     Check(check::CheckArgs),
     Merge(merge::MergeArgs),
     Simulate(simulate::SimulateArgs),
+    Sweep(sweep::SweepArgs),
     Robot(robot::RobotArgs),
 }
 
@@ -80,29 +84,69 @@ impl Cli {
                 paper::PaperArgs::main_job().run().map(|()| ok)
             }
             Some(Command::Experiment(a)) => a.run().map(|()| ok),
+            Some(Command::Fuzz(a)) => a.run(),
             Some(Command::Paper(a)) => a.run().map(|()| ok),
             Some(Command::Mdp(a)) => a.run().map(|()| ok),
             Some(Command::Bench(a)) => a.run().map(|()| ok),
             Some(Command::Check(a)) => a.run(),
             Some(Command::Merge(a)) => a.run().map(|()| ok),
             Some(Command::Simulate(a)) => a.run().map(|()| ok),
+            Some(Command::Sweep(a)) => a.run().map(|()| ok),
             Some(Command::Robot(a)) => a.run().map(|()| ok),
         }
     }
 }
 
-/// Run `f` on a rayon pool of `threads` threads (the global pool when `None`).
-fn with_threads<T: Send>(
-    threads: Option<usize>,
-    f: impl FnOnce() -> T + Send,
-) -> anyhow::Result<T> {
-    match threads {
-        None => Ok(f()),
-        Some(0) => anyhow::bail!("--threads must be at least 1"),
-        Some(n) => Ok(rayon::ThreadPoolBuilder::new()
+/// Most worker threads `--threads` accepts. Results never depend on the count, and more
+/// threads than cores only cost memory: 1024 is far above the cores of any machine this runs
+/// on, and low enough that the pool starts at once within common per-user thread limits
+/// (20,000 threads took over a minute to fail with "Resource temporarily unavailable").
+pub const MAX_THREADS: usize = 1024;
+
+/// The worker pool of a subcommand with `--threads`: checked and started before any work.
+struct Pool(Option<rayon::ThreadPool>);
+
+impl Pool {
+    /// A pool of `threads` workers (`None`: rayon's global pool, one thread per core).
+    /// `--threads` must be in 1..=[`MAX_THREADS`]; a pool the system cannot start is an error
+    /// naming the flag.
+    fn new(threads: Option<usize>) -> anyhow::Result<Pool> {
+        let Some(n) = check_threads(threads)? else {
+            return Ok(Pool(None));
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
-            .build()?
-            .install(f)),
+            .build()
+            .with_context(|| {
+                format!("--threads {n}: cannot start {n} worker threads; use fewer")
+            })?;
+        Ok(Pool(Some(pool)))
+    }
+
+    /// Run `f` on the pool.
+    fn install<T: Send>(&self, f: impl FnOnce() -> T + Send) -> T {
+        match &self.0 {
+            None => f(),
+            Some(pool) => pool.install(f),
+        }
+    }
+
+    /// Threads the work runs on.
+    fn threads(&self) -> usize {
+        self.0.as_ref().map_or_else(
+            rayon::current_num_threads,
+            rayon::ThreadPool::current_num_threads,
+        )
+    }
+}
+
+/// `--threads` in 1..=[`MAX_THREADS`] (or absent).
+fn check_threads(threads: Option<usize>) -> anyhow::Result<Option<usize>> {
+    match threads {
+        Some(n) if !(1..=MAX_THREADS).contains(&n) => {
+            anyhow::bail!("--threads must be between 1 and {MAX_THREADS}, got {n}")
+        }
+        t => Ok(t),
     }
 }
 

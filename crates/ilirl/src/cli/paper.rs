@@ -5,13 +5,14 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args;
 
-use super::{parse_learner_start, progress, with_threads};
+use super::{Pool, parse_learner_start, progress};
 use crate::experiment::paper::{PaperParams, render_tables};
-use crate::experiment::run::ExperimentResult;
+use crate::experiment::run::{ExperimentResult, MEMORY_LIMIT_BYTES};
 use crate::experiment::shard::{self, Fingerprint, Part, Shard};
 use crate::experiment::summary::{ExperimentSummary, Summary, summarise};
 use crate::experiment::{Experiment, ExperimentParams, rerun_log, run};
 use ilirl_core::teach::LearnerStart;
+use ilirl_core::teach::train::MAX_MC_ROLLOUTS;
 use ilirl_io::atomic;
 use ilirl_record::Recorder;
 use ilirl_record::log::blueprint;
@@ -29,23 +30,23 @@ pub struct PaperArgs {
     /// Run seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Rollouts per learner feature expectation in the Monte-Carlo experiment.
+    /// Rollouts per learner feature expectation in the Monte-Carlo experiment, 1 to 10^6.
     #[arg(long, default_value_t = 20)]
     mc_rollouts: usize,
-    /// Random transitions in the Monte-Carlo experiment.
+    /// Random transitions in the Monte-Carlo experiment, a probability in [0, 1].
     #[arg(long, default_value_t = 0.2)]
     mc_slip: f64,
     /// minibatch or global: see `ilirl experiment --help`.
     #[arg(long, default_value = "minibatch", value_parser = parse_learner_start)]
     learner_start: LearnerStart,
-    /// Only these environments (comma-separated; default all).
+    /// Only these environments (comma-separated, of grid1, grid2, grid3, hanoi; default all).
     #[arg(long, value_delimiter = ',')]
     envs: Vec<String>,
     /// Soft value iteration tolerance: a bound on the value error (it stops once
     /// ||B(V) - V||_inf <= tol * (1 - gamma); the default stops at a residual of 1e-8).
     #[arg(long, default_value_t = crate::experiment::run::DEFAULT_TOL)]
     tol: f64,
-    /// Worker threads (default: all cores). Results do not depend on it.
+    /// Worker threads, 1 to 1024 (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// Write the summary JSON here.
@@ -90,6 +91,7 @@ impl PaperArgs {
     }
 
     pub fn run(self) -> anyhow::Result<()> {
+        self.check()?;
         let params = PaperParams {
             seeds: self.seeds,
             seed: self.seed,
@@ -113,6 +115,21 @@ impl PaperArgs {
         if experiments.is_empty() {
             anyhow::bail!("--envs selects no experiment; use grid1, grid2, grid3, hanoi");
         }
+        // A sharded run keeps every experiment's results until its part is written.
+        if self.shard.is_some() {
+            let bytes = experiments
+                .iter()
+                .fold(0u64, |sum, e| sum.saturating_add(e.results_bytes()));
+            if bytes > MEMORY_LIMIT_BYTES {
+                anyhow::bail!(
+                    "--seeds {} in one shard of every experiment needs ~{:.1} GiB of results, more than the {} GiB limit; use fewer seeds or more shards",
+                    self.seeds,
+                    bytes as f64 / (1u64 << 30) as f64,
+                    MEMORY_LIMIT_BYTES >> 30
+                );
+            }
+        }
+        let pool = Pool::new(self.threads)?;
         let report = PaperReport {
             properties: format!("{params:?}"),
             seed: params.seed,
@@ -146,7 +163,7 @@ impl PaperArgs {
         let mut timings = Vec::new();
         for e in &experiments {
             let t = std::time::Instant::now();
-            let result = with_threads(self.threads, || run(e, &|| bar.inc(1)))??;
+            let result = pool.install(|| run(e, &|| bar.inc(1)))?;
             summaries.push(report.record(recorder.as_ref(), &result)?);
             if fingerprint.is_some() {
                 results.push(result);
@@ -166,13 +183,38 @@ impl PaperArgs {
             "{total} training runs ({} seeds) in {:.2} s on {} threads",
             experiments.first().map_or(0, |e| e.seed_range.len()),
             started.elapsed().as_secs_f64(),
-            self.threads.unwrap_or_else(rayon::current_num_threads)
+            pool.threads()
         );
         match (&self.summary, fingerprint, self.shard) {
             (Some(path), Some(f), Some(s)) => write_part(path, &Part::new(f, s, &results)),
             (Some(path), _, _) => report.write_summary(path, summaries),
             (None, _, _) => Ok(()),
         }
+    }
+}
+
+impl PaperArgs {
+    /// The flags the experiments' own checks do not see (or would name differently): every
+    /// one is checked, whichever environments `--envs` selects.
+    fn check(&self) -> anyhow::Result<()> {
+        const ENVS: [&str; 4] = ["grid1", "grid2", "grid3", "hanoi"];
+        if let Some(e) = self.envs.iter().find(|e| !ENVS.contains(&e.as_str())) {
+            anyhow::bail!("--envs: unknown environment {e:?}; use grid1, grid2, grid3, hanoi");
+        }
+        if !(1..=MAX_MC_ROLLOUTS).contains(&self.mc_rollouts) {
+            anyhow::bail!(
+                "--mc-rollouts must be between 1 and {MAX_MC_ROLLOUTS} (10^6), got {}",
+                self.mc_rollouts
+            );
+        }
+        if !(0.0..=1.0).contains(&self.mc_slip) {
+            anyhow::bail!(
+                "--mc-slip must be a probability in [0, 1], got {}",
+                self.mc_slip
+            );
+        }
+        super::check_threads(self.threads)?;
+        Ok(())
     }
 }
 

@@ -5,7 +5,8 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::{parse_learner_start, progress, with_threads};
+use super::{Pool, parse_learner_start, progress};
+use crate::experiment::shard::{Fingerprint, Part, RobotPart, Shard};
 use crate::robot_experiment::pipeline::{self, RobotParams, RobotRun};
 use crate::robot_experiment::rerun_log::{self, RunRecording};
 use crate::robot_experiment::rollouts::{self, RolloutCounts, Rollouts};
@@ -31,27 +32,32 @@ pub struct RobotArgs {
     /// Run seed: decides the simulation, the GMM restarts, and every learner.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Learner initialisations per strategy.
+    /// Learner initialisations per strategy, >= 1 (bounded by the 8 GiB results limit).
     #[arg(long, default_value_t = 200)]
     seeds: usize,
-    /// Demonstrations to simulate.
+    /// Demonstrations to simulate, 1 to 10000.
     #[arg(long, default_value_t = 33)]
     demos: usize,
-    /// GMM components (MDP states).
+    /// GMM components (MDP states), 1 to 1000.
     #[arg(long, default_value_t = 40)]
     components: usize,
     /// Where the learner's own feature expectation starts (see `ilirl experiment --help`).
     #[arg(long, default_value = "minibatch", value_parser = parse_learner_start)]
     learner_start: LearnerStart,
-    /// Worker threads (default: all cores); results do not depend on it.
+    /// Worker threads, 1 to 1024 (default: all cores); results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// Write the summary JSON here.
     #[arg(long)]
     summary: Option<PathBuf>,
-    /// Write the Rerun recording here.
+    /// Write the Rerun recording here (not for a shard: the unsharded run writes it).
     #[arg(long, default_value = "recordings/panda.rrd")]
     out: PathBuf,
+    /// Train only shard K of N of the seeds (see `ilirl paper --help`); the recordings, the
+    /// GMM and the MDP are the same in every shard, the shard holding seed index 0 also rolls
+    /// out seed 0's learners. --summary then writes a part for `ilirl merge`; no recording.
+    #[arg(long, value_parser = Shard::parse)]
+    shard: Option<Shard>,
 }
 
 impl RobotArgs {
@@ -67,15 +73,22 @@ impl RobotArgs {
     }
 
     pub fn run(self) -> anyhow::Result<()> {
-        let params = self.params()?;
+        let params = self.params();
+        let experiment = params.check()?;
+        let pool = Pool::new(self.threads)?;
         let started = Instant::now();
-        let bar = progress::bar(params.seeds * pipeline::STRATEGIES.len(), "robot");
-        let run = with_threads(self.threads, || pipeline::run(&params, &|| bar.inc(1)))??;
+        let bar = progress::bar(experiment.n_runs(), "robot");
+        if let Some(s) = self.shard {
+            eprintln!("{}", s.describe(params.seeds));
+        }
+        let run = pool.install(|| pipeline::run(&params, &|| bar.inc(1)))?;
         bar.finish_and_clear();
+        if let Some(s) = self.shard {
+            return self.finish_shard(s, &params, &run, &pool);
+        }
         print_run(&run)?;
-        let rolled = with_threads(self.threads, || {
-            rollouts::run(&run, &params.scene, &RolloutParams::default())
-        })??;
+        let rolled =
+            pool.install(|| rollouts::run(&run, &params.scene, &RolloutParams::default()))?;
         let outcomes = render_rollouts(&rolled.counts);
         out!("{outcomes}")?;
         print_timings(started, &run, &rolled);
@@ -104,14 +117,51 @@ impl RobotArgs {
         Ok(())
     }
 
-    /// The pipeline's settings from the arguments.
-    fn params(&self) -> anyhow::Result<RobotParams> {
-        // Checked here too (the experiment checks it again) so that a bad value fails before
-        // the simulation runs.
-        if self.seeds == 0 {
-            anyhow::bail!("--seeds must be at least 1");
-        }
-        Ok(RobotParams {
+    /// A shard's part: its seeds' histories and, from the shard holding seed index 0, the
+    /// rollouts of seed 0's learners, with the rest of the robot summary.
+    fn finish_shard(
+        &self,
+        shard: Shard,
+        params: &RobotParams,
+        run: &RobotRun,
+        pool: &Pool,
+    ) -> anyhow::Result<()> {
+        let holds_seed0 = shard.seed_range(params.seeds).contains(&0);
+        let counts = if holds_seed0 {
+            pool.install(|| rollouts::run(run, &params.scene, &RolloutParams::default()))?
+                .counts
+        } else {
+            Vec::new()
+        };
+        let Some(path) = &self.summary else {
+            eprintln!("shard run without --summary: nothing written");
+            return Ok(());
+        };
+        let whole = RobotParams {
+            shard: None,
+            ..params.clone()
+        };
+        let mut f = Fingerprint::new(
+            "robot",
+            params.seed,
+            params.seeds,
+            shard.count,
+            true,
+            std::slice::from_ref(&whole.experiment_params()),
+        );
+        f.properties = format!("{whole:?}");
+        let mut part = Part::new(f, shard, std::slice::from_ref(&run.result));
+        part.robot = Some(RobotPart {
+            n_demos: run.result.task.n_demos(),
+            horizon: run.result.task.horizon,
+            summary: serde_json::to_value(RobotSummary::new(params, run, &counts))?,
+        });
+        super::paper::write_part(path, &part)
+    }
+
+    /// The pipeline's settings from the arguments (unchecked: [`RobotParams::check`]).
+    fn params(&self) -> RobotParams {
+        RobotParams {
             recordings: self.recordings.clone(),
             simulated_out: self.simulated_out.clone(),
             seed: self.seed,
@@ -122,8 +172,9 @@ impl RobotArgs {
             },
             components: self.components,
             learner_start: self.learner_start,
+            shard: self.shard,
             ..RobotParams::default()
-        })
+        }
     }
 }
 

@@ -17,16 +17,17 @@ use ilirl_sim::demo::{DemoParams, EpisodeKind, Session, record_session_with};
 /// Example: ilirl simulate --demos 33 --seed 0 --out recordings/panda_demos.mcap
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// Number of demonstrations.
+    /// Number of demonstrations, 0 to 10000.
     #[arg(long, default_value_t = 33)]
     demos: usize,
-    /// Number of exploration episodes (the free-recording phase).
+    /// Number of exploration episodes (the free-recording phase), 0 to 10000; with
+    /// --demos, at least one episode in all.
     #[arg(long, default_value_t = 12)]
     explorations: usize,
     /// Run seed: decides every start pose, route and exploration path.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Worker threads (default: all cores); results do not depend on it.
+    /// Worker threads, 1 to 1024 (default: all cores); results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// Where to write the MCAP recording (ROS 2 profile).
@@ -46,21 +47,17 @@ pub struct SimulateArgs {
 
 impl SimulateArgs {
     pub fn run(self) -> anyhow::Result<()> {
-        let params = DemoParams {
-            demos: self.demos,
-            explorations: self.explorations,
-            ..DemoParams::default()
-        };
+        let params = self.params()?;
+        let pool = super::Pool::new(self.threads)?;
         let scene = SceneParams::default();
         let start = Instant::now();
         let urdf = self.urdf_text()?;
-        let session = super::with_threads(self.threads, || {
-            record_session_with(&urdf, &scene, &params, self.seed)
-        })?
-        .with_context(|| match &self.urdf {
-            Some(path) => format!("URDF file {}", path.display()),
-            None => "the embedded URDF".to_string(),
-        })?;
+        let session = pool
+            .install(|| record_session_with(&urdf, &scene, &params, self.seed))
+            .with_context(|| match &self.urdf {
+                Some(path) => format!("URDF file {}", path.display()),
+                None => "the embedded URDF".to_string(),
+            })?;
         let wall_secs = start.elapsed().as_secs_f64();
         print_counts(&session, wall_secs)?;
         print_failures(&session)?;
@@ -94,6 +91,20 @@ impl SimulateArgs {
             )?;
         }
         Ok(())
+    }
+
+    /// The demonstrator's settings, checked; errors name the flag.
+    fn params(&self) -> anyhow::Result<DemoParams> {
+        if self.demos == 0 && self.explorations == 0 {
+            anyhow::bail!("--demos and --explorations are both 0: nothing to simulate");
+        }
+        let params = DemoParams {
+            demos: self.demos,
+            explorations: self.explorations,
+            ..DemoParams::default()
+        };
+        crate::robot_experiment::pipeline::check_demo(&params)?;
+        Ok(params)
     }
 
     /// The URDF's text: `--urdf`'s file, or the embedded one.

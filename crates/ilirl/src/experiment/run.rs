@@ -4,9 +4,10 @@
 use anyhow::{Context, bail};
 use rayon::prelude::*;
 
-use ilirl_core::env::{EnvName, Variant, build_task};
+use ilirl_core::env::{Choices, EnvName, Variant, build_task_with};
 use ilirl_core::irl::{LearningRate, SoftVi, SoftViParams};
 use ilirl_core::seed;
+use ilirl_core::teach::train::MAX_MC_ROLLOUTS;
 use ilirl_core::teach::{
     FeatureEstimate, History, LearnerStart, Strategy, Task, TrainConfig, train,
 };
@@ -27,7 +28,8 @@ pub struct ExperimentParams {
     pub suboptimal: f64,
     /// Probability of a random transition, for teacher and learner.
     pub slip: f64,
-    /// Monte-Carlo rollouts for the learner's feature expectation (exact when `None`).
+    /// Monte-Carlo rollouts for the learner's feature expectation (exact when `None`), 1 to
+    /// `MAX_MC_ROLLOUTS` (10^6).
     pub mc_rollouts: Option<usize>,
     /// Soft value iteration tolerance (bound on the value error).
     pub tol: f64,
@@ -67,7 +69,7 @@ impl ExperimentParams {
         }
         let mut strategies = Vec::new();
         for name in &self.strategies {
-            let s = Strategy::parse(name.trim())?;
+            let s = Strategy::parse(name.trim()).context("--strategies")?;
             if strategies.contains(&s) {
                 bail!("strategy {name:?} is listed twice");
             }
@@ -84,6 +86,9 @@ impl ExperimentParams {
         let estimate = match self.mc_rollouts {
             None => FeatureEstimate::Exact,
             Some(0) => bail!("--mc-rollouts must be at least 1"),
+            Some(n) if n > MAX_MC_ROLLOUTS => bail!(
+                "--mc-rollouts must be at most {MAX_MC_ROLLOUTS} (10^6), got {n}; omit it for the exact feature expectation"
+            ),
             Some(n) => FeatureEstimate::MonteCarlo { rollouts: n },
         };
         let soft_vi = SoftViParams {
@@ -92,24 +97,7 @@ impl ExperimentParams {
         }
         .check()
         .context("--tol")?;
-        let n_demos = match env {
-            EnvName::Hanoi => ilirl_core::mdp::hanoi::N_STATES,
-            EnvName::Robot => 1000,
-            _ => ilirl_core::mdp::grid::demo_starts().len(),
-        };
-        let per_history = (n_demos as u64 + 1) * 2 * 8 + n_demos as u64 * 24 + 256;
-        let bytes = per_history
-            .saturating_mul(self.seeds as u64)
-            .saturating_mul(strategies.len() as u64);
-        if bytes > MEMORY_LIMIT_BYTES {
-            bail!(
-                "--seeds {} with {} strategies needs ~{:.1} GiB of results, more than the {} GiB limit; use fewer seeds",
-                self.seeds,
-                strategies.len(),
-                bytes as f64 / (1u64 << 30) as f64,
-                MEMORY_LIMIT_BYTES >> 30
-            );
-        }
+        check_results_memory(expected_demos(env), self.seeds, strategies.len())?;
         Ok(Experiment {
             env,
             variant: Variant {
@@ -119,6 +107,8 @@ impl ExperimentParams {
             strategies,
             seeds: self.seeds,
             seed_range: 0..self.seeds,
+            choices: Choices::default(),
+            w0_range: ilirl_core::teach::DEFAULT_W0_RANGE,
             seed: self.seed,
             train: TrainConfig {
                 soft_vi,
@@ -126,9 +116,48 @@ impl ExperimentParams {
                 rate: LearningRate::InverseT,
                 learner_start: self.learner_start,
                 keep_weights: self.keep_weights,
+                ..TrainConfig::default()
             },
         })
     }
+}
+
+/// Demonstrations a task of `env` has, for the results-memory estimate before it is built (the
+/// robot's come from recordings: 1000 is assumed, and [`run_on_task`] checks the real count).
+fn expected_demos(env: EnvName) -> usize {
+    match env {
+        EnvName::Hanoi => ilirl_core::mdp::hanoi::N_STATES,
+        EnvName::Robot => 1000,
+        _ => ilirl_core::mdp::grid::demo_starts().len(),
+    }
+}
+
+/// Bytes of results (the per-seed histories) of `seeds` training runs for each of
+/// `strategies` on a pool of `n_demos` demonstrations: two errors per step, the
+/// demonstrations taken and the rest of a history (saturating: never wraps).
+pub fn results_bytes(n_demos: usize, seeds: usize, strategies: usize) -> u64 {
+    let n = n_demos as u64;
+    let per_history = n
+        .saturating_add(1)
+        .saturating_mul(2 * 8)
+        .saturating_add(n.saturating_mul(24))
+        .saturating_add(256);
+    per_history
+        .saturating_mul(seeds as u64)
+        .saturating_mul(strategies as u64)
+}
+
+/// An error naming `--seeds` when [`results_bytes`] exceed [`MEMORY_LIMIT_BYTES`].
+pub fn check_results_memory(n_demos: usize, seeds: usize, strategies: usize) -> anyhow::Result<()> {
+    let bytes = results_bytes(n_demos, seeds, strategies);
+    if bytes > MEMORY_LIMIT_BYTES {
+        bail!(
+            "--seeds {seeds} with {strategies} strategies and {n_demos} demonstrations needs ~{:.1} GiB of results, more than the {} GiB limit; use fewer seeds",
+            bytes as f64 / (1u64 << 30) as f64,
+            MEMORY_LIMIT_BYTES >> 30
+        );
+    }
+    Ok(())
 }
 
 /// Default soft value iteration tolerance of the experiments: a value error of 1e-7, i.e. the
@@ -145,6 +174,11 @@ pub struct Experiment {
     pub seeds: usize,
     /// The seed indices this run trains (all of `0..seeds` unless it is a shard).
     pub seed_range: std::ops::Range<usize>,
+    /// The task's choices the paper leaves open (features, expert, ||w*||_1, horizon,
+    /// demonstrations; default: the paper run's).
+    pub choices: Choices,
+    /// w0 ~ U[-a, a]^d (default a = 1).
+    pub w0_range: f64,
     pub seed: u64,
     pub train: TrainConfig,
 }
@@ -155,7 +189,16 @@ impl Experiment {
     }
     /// Training runs this experiment makes.
     pub fn n_runs(&self) -> usize {
-        self.seed_range.len() * self.strategies.len()
+        self.seed_range.len().saturating_mul(self.strategies.len())
+    }
+    /// Estimated bytes of this run's results ([`results_bytes`]; the robot's task assumed to
+    /// have 1000 demonstrations).
+    pub fn results_bytes(&self) -> u64 {
+        results_bytes(
+            expected_demos(self.env),
+            self.seed_range.len(),
+            self.strategies.len(),
+        )
     }
 }
 
@@ -180,13 +223,14 @@ impl ExperimentResult {
     }
 }
 
-pub use ilirl_core::teach::initial_weights;
+pub use ilirl_core::teach::{initial_weights, initial_weights_in};
 
 /// Run an experiment; `tick` is called once per finished training run (from worker threads).
 pub fn run(experiment: &Experiment, tick: &(dyn Fn() + Sync)) -> anyhow::Result<ExperimentResult> {
-    let task = build_task(
+    let task = build_task_with(
         experiment.env,
         experiment.variant,
+        &experiment.choices,
         experiment.soft_vi(),
         experiment.seed,
     )?;
@@ -199,6 +243,12 @@ pub fn run_on_task(
     task: Task,
     tick: &(dyn Fn() + Sync),
 ) -> anyhow::Result<ExperimentResult> {
+    // The task's real pool size (a robot recording's can exceed the estimate checked first).
+    check_results_memory(
+        task.n_demos(),
+        experiment.seed_range.len(),
+        experiment.strategies.len(),
+    )?;
     let jobs: Vec<(usize, usize)> = (0..experiment.strategies.len())
         .flat_map(|k| experiment.seed_range.clone().map(move |i| (k, i)))
         .collect();
@@ -207,7 +257,7 @@ pub fn run_on_task(
         .par_iter()
         .map(|&(k, i)| {
             let strategy = experiment.strategies[k];
-            let w0 = initial_weights(experiment.seed, i, d);
+            let w0 = initial_weights_in(experiment.seed, i, d, experiment.w0_range)?;
             let mut order = seed::stream(experiment.seed, "order", i as u64);
             let mut rollouts = seed::stream(experiment.seed, "rollouts", i as u64);
             let h = train(

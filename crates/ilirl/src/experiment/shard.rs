@@ -129,7 +129,7 @@ impl PartParams {
         }
     }
 
-    fn to_params(&self, f: &Fingerprint) -> anyhow::Result<ExperimentParams> {
+    pub fn to_params(&self, f: &Fingerprint) -> anyhow::Result<ExperimentParams> {
         let learner_start = match self.learner_start.as_str() {
             "minibatch" => LearnerStart::Minibatch,
             "global" => LearnerStart::Global,
@@ -190,6 +190,20 @@ pub struct Part {
     pub seed_range: [usize; 2],
     /// One per experiment of the fingerprint, in the same order.
     pub experiments: Vec<PartExperiment>,
+    /// A robot shard's run outside the seeds (the GMM, the MDP, and in the shard holding seed
+    /// index 0 the rollouts of seed 0's learners), as its summary JSON.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<RobotPart>,
+}
+
+/// What a robot shard adds to its part.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RobotPart {
+    pub n_demos: usize,
+    pub horizon: usize,
+    /// The shard's robot summary JSON (its `experiment` and `final_errors` are replaced when
+    /// the parts are joined).
+    pub summary: serde_json::Value,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -273,6 +287,7 @@ impl Part {
                         .collect(),
                 })
                 .collect(),
+            robot: None,
         }
     }
 
@@ -367,7 +382,7 @@ pub struct Joined {
 
 /// Join the parts at `paths` (any order): one sweep's, every shard exactly once. Errors name
 /// the files and the missing shard numbers; nothing is joined unless all is well.
-pub fn join(paths: &[PathBuf]) -> anyhow::Result<Joined> {
+pub fn join_parts(paths: &[PathBuf]) -> anyhow::Result<(Fingerprint, Vec<Part>)> {
     if paths.is_empty() {
         bail!("no part files given");
     }
@@ -419,11 +434,39 @@ pub fn join(paths: &[PathBuf]) -> anyhow::Result<Joined> {
     let order: Vec<usize> = by_shard.into_iter().flatten().collect();
     let mut parts: Vec<Option<Part>> = parts.into_iter().map(|(_, p)| Some(p)).collect();
     let ordered: Vec<Part> = order.iter().filter_map(|&k| parts[k].take()).collect();
+    Ok((fingerprint, ordered))
+}
+
+/// Join the parts of an `experiment` or `paper` run ([`join_parts`], then the experiments'
+/// results over all seeds).
+pub fn join(paths: &[PathBuf]) -> anyhow::Result<Joined> {
+    let (fingerprint, ordered) = join_parts(paths)?;
+    if fingerprint.command == "robot" {
+        bail!("parts of `ilirl robot` are joined by join_parts and the robot experiment");
+    }
     let results = rebuild(&fingerprint, ordered)?;
     Ok(Joined {
         fingerprint,
         results,
     })
+}
+
+/// Every experiment's per-strategy histories over all seeds, from complete parts in shard
+/// order.
+pub fn histories(f: &Fingerprint, parts: Vec<Part>) -> Vec<Vec<Vec<History>>> {
+    let mut per_experiment: Vec<Vec<Vec<History>>> = f
+        .experiments
+        .iter()
+        .map(|p| vec![Vec::with_capacity(f.seeds); p.strategies.len()])
+        .collect();
+    for part in parts {
+        for (e, pe) in per_experiment.iter_mut().zip(part.experiments) {
+            for (runs, pr) in e.iter_mut().zip(pe.runs) {
+                runs.extend(pr.histories.into_iter().map(PartHistory::into_history));
+            }
+        }
+    }
+    per_experiment
 }
 
 /// The first field in which two fingerprints differ, for the error message.
@@ -447,18 +490,7 @@ fn difference(a: &Fingerprint, b: &Fingerprint) -> String {
 
 /// The experiments' results over all seeds from complete parts in shard order.
 fn rebuild(f: &Fingerprint, parts: Vec<Part>) -> anyhow::Result<Vec<ExperimentResult>> {
-    let mut per_experiment: Vec<Vec<Vec<History>>> = f
-        .experiments
-        .iter()
-        .map(|p| vec![Vec::with_capacity(f.seeds); p.strategies.len()])
-        .collect();
-    for part in parts {
-        for (e, pe) in per_experiment.iter_mut().zip(part.experiments) {
-            for (runs, pr) in e.iter_mut().zip(pe.runs) {
-                runs.extend(pr.histories.into_iter().map(PartHistory::into_history));
-            }
-        }
-    }
+    let per_experiment = histories(f, parts);
     f.experiments
         .iter()
         .zip(per_experiment)

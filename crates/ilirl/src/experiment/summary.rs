@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use super::run::ExperimentResult;
+use super::run::{Experiment, ExperimentResult, StrategyRuns};
 use ilirl_core::stats::{PairedTest, mean_std, paired_t_test};
 use ilirl_core::teach::{FeatureEstimate, LearnerStart, Strategy};
 
@@ -84,8 +84,12 @@ fn curve_stats(curves: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
         .unzip()
 }
 
-fn finals(result: &ExperimentResult, strategy: Strategy) -> Option<(Vec<f64>, Vec<f64>)> {
-    let runs = result.runs_of(strategy)?;
+fn runs_of(runs: &[StrategyRuns], strategy: Strategy) -> Option<&StrategyRuns> {
+    runs.iter().find(|r| r.strategy == strategy)
+}
+
+fn finals(all: &[StrategyRuns], strategy: Strategy) -> Option<(Vec<f64>, Vec<f64>)> {
+    let runs = runs_of(all, strategy)?;
     let fe = runs
         .histories
         .iter()
@@ -102,14 +106,14 @@ fn finals(result: &ExperimentResult, strategy: Strategy) -> Option<(Vec<f64>, Ve
 /// The baseline's errors to pair with `strategy`'s final errors. For the self-paced learner it
 /// is the batch learner after the same number of steps as the self-paced run of the same seed
 /// (SPIRL may use up the pool in fewer steps than the pool has demonstrations).
-fn baseline_finals(result: &ExperimentResult, strategy: Strategy) -> Option<(Vec<f64>, Vec<f64>)> {
+fn baseline_finals(all: &[StrategyRuns], strategy: Strategy) -> Option<(Vec<f64>, Vec<f64>)> {
     let baseline = strategy.baseline();
     if baseline == strategy {
         return None;
     }
     if let Strategy::SelfPaced { .. } = strategy {
-        let own = result.runs_of(strategy)?;
-        let base = result.runs_of(baseline)?;
+        let own = runs_of(all, strategy)?;
+        let base = runs_of(all, baseline)?;
         let at = |curve: &[f64], t: usize| curve[t.min(curve.len() - 1)];
         let pairs = own.histories.iter().zip(&base.histories);
         let fe = pairs
@@ -121,18 +125,32 @@ fn baseline_finals(result: &ExperimentResult, strategy: Strategy) -> Option<(Vec
             .collect();
         return Some((fe, re));
     }
-    finals(result, baseline)
+    finals(all, baseline)
 }
 
 pub fn summarise(result: &ExperimentResult) -> ExperimentSummary {
-    let e = &result.experiment;
-    let strategies = result
-        .runs
+    summarise_runs(
+        &result.experiment,
+        &result.runs,
+        result.task.n_demos(),
+        result.task.horizon,
+    )
+}
+
+/// The summary of `experiment`'s `runs` on a task of `n_demos` demonstrations and `horizon`
+/// (for a join of shards, whose task need not be rebuilt).
+pub fn summarise_runs(
+    e: &Experiment,
+    all: &[StrategyRuns],
+    n_demos: usize,
+    horizon: usize,
+) -> ExperimentSummary {
+    let strategies = all
         .iter()
         .map(|runs| {
-            let (fe, re) = finals(result, runs.strategy).expect("the strategy was run");
+            let (fe, re) = finals(all, runs.strategy).expect("the strategy was run");
             let baseline = runs.strategy.baseline();
-            let base = baseline_finals(result, runs.strategy);
+            let base = baseline_finals(all, runs.strategy);
             let feature_test = base.as_ref().and_then(|(bf, _)| paired_t_test(&fe, bf));
             let reward_test = base.as_ref().and_then(|(_, br)| paired_t_test(&re, br));
             let f_curves = padded_curves(
@@ -191,8 +209,8 @@ pub fn summarise(result: &ExperimentResult) -> ExperimentSummary {
             LearnerStart::Minibatch => "minibatch",
             LearnerStart::Global => "global",
         },
-        n_demos: result.task.n_demos(),
-        horizon: result.task.horizon,
+        n_demos,
+        horizon,
         strategies,
     }
 }

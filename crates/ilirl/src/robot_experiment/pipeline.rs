@@ -8,10 +8,12 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use serde::Serialize;
 
+use crate::experiment::run::check_results_memory;
 use crate::experiment::summary::{ExperimentSummary, summarise};
-use crate::experiment::{EnvName, ExperimentParams, ExperimentResult, run_on_task};
+use crate::experiment::{EnvName, Experiment, ExperimentParams, ExperimentResult, run_on_task};
 use ilirl_io::mcap_ros2::{self, EpisodeKind, JointRecording};
 use ilirl_robot::PANDA_JOINTS;
+use ilirl_robot::control::plan::PlanError;
 use ilirl_robot::discretise::{self, Discretisation, DiscretiseParams};
 use ilirl_sim::SceneParams;
 use ilirl_sim::demo::{DemoParams, SessionCounts, record_session};
@@ -22,6 +24,11 @@ use super::task::{RobotTask, robot_task};
 /// Samples used to fit the mixture: recordings are subsampled by a stride to about this many
 /// (the assignment, threshold and sequences still use every sample).
 pub const FIT_SAMPLES: usize = 8_000;
+
+/// Most GMM components (MDP states) a run accepts. The paper uses 40; each EM iteration costs
+/// components x ~8000 fit samples ([`FIT_SAMPLES`]) density evaluations, so 1000 components
+/// already take minutes per restart, and more could not be placed on the fit samples anyway.
+pub const MAX_COMPONENTS: usize = 1000;
 
 /// Strategies of the robot experiment (Figure 7 compares R-CIRL with random; the others as in
 /// the gridworlds).
@@ -43,13 +50,19 @@ pub struct RobotParams {
     /// Where simulated recordings are written (when `recordings` is `None`).
     pub simulated_out: PathBuf,
     pub seed: u64,
-    /// Learner initialisations.
+    /// Learner initialisations, >= 1, bounded by the results-memory limit
+    /// (`experiment::run::MEMORY_LIMIT_BYTES`).
     pub seeds: usize,
+    /// The simulated demonstrator; `demo.demos` >= 1.
     pub demo: DemoParams,
     pub scene: SceneParams,
+    /// GMM components = MDP states, 1 to [`MAX_COMPONENTS`].
     pub components: usize,
+    /// GMM restarts per regularisation level, >= 1.
     pub restarts: usize,
     pub learner_start: ilirl_core::teach::LearnerStart,
+    /// Train only this shard's seeds (`experiment::shard`); the rest of the run is the same.
+    pub shard: Option<crate::experiment::shard::Shard>,
 }
 
 impl Default for RobotParams {
@@ -64,8 +77,75 @@ impl Default for RobotParams {
             components: 40,
             restarts: 3,
             learner_start: ilirl_core::teach::LearnerStart::default(),
+            shard: None,
         }
     }
+}
+
+impl RobotParams {
+    /// Check every setting before any work (simulation, reading, GMM) starts; errors name
+    /// the command-line flag. Returns the training part's validated experiment.
+    pub fn check(&self) -> anyhow::Result<Experiment> {
+        if self.demo.demos == 0 {
+            bail!("--demos must be at least 1: the robot experiment learns from demonstrations");
+        }
+        check_demo(&self.demo)?;
+        if !(1..=MAX_COMPONENTS).contains(&self.components) {
+            bail!(
+                "--components must be between 1 and {MAX_COMPONENTS}, got {}",
+                self.components
+            );
+        }
+        self.discretise_params(1)
+            .check()
+            .context("discretisation settings")?;
+        let experiment = self.experiment()?;
+        // The simulated recording's demonstrations are known now (a user's recording is
+        // checked once read, by `run_on_task`).
+        if self.recordings.is_none() {
+            check_results_memory(self.demo.demos, self.seeds, STRATEGIES.len())?;
+        }
+        Ok(experiment)
+    }
+
+    /// The training settings, validated.
+    fn experiment(&self) -> anyhow::Result<Experiment> {
+        self.experiment_params().check_for(EnvName::Robot)
+    }
+
+    /// The training settings, unchecked (a sharded run's fingerprint records them).
+    pub fn experiment_params(&self) -> ExperimentParams {
+        ExperimentParams {
+            strategies: STRATEGIES.iter().map(|s| s.to_string()).collect(),
+            seeds: self.seeds,
+            seed: self.seed,
+            learner_start: self.learner_start,
+            keep_weights: true,
+            ..ExperimentParams::new("robot")
+        }
+    }
+
+    /// The discretiser's settings for a fit subsampled by `subsample`.
+    fn discretise_params(&self, subsample: usize) -> DiscretiseParams {
+        DiscretiseParams {
+            components: self.components,
+            restarts: self.restarts,
+            subsample,
+            ..DiscretiseParams::default()
+        }
+    }
+}
+
+/// [`DemoParams::check`] with the error naming the command-line flag (`--demos`,
+/// `--explorations`) of the field out of range.
+pub fn check_demo(demo: &DemoParams) -> anyhow::Result<()> {
+    demo.check().map_err(|e| {
+        let flag = match &e {
+            PlanError::Parameter { name, .. } => format!("--{name}"),
+            _ => "simulation settings".to_string(),
+        };
+        anyhow::Error::new(e).context(flag)
+    })
 }
 
 /// Wall-clock seconds of each stage.
@@ -131,6 +211,7 @@ pub fn episodes_of(path: &Path, rec: &JointRecording) -> anyhow::Result<Vec<disc
 
 /// Run the pipeline up to the trained strategies (rollouts are separate).
 pub fn run(params: &RobotParams, tick: &(dyn Fn() + Sync)) -> anyhow::Result<RobotRun> {
+    let experiment = crate::experiment::shard::restrict(params.check()?, params.shard);
     let mut timings = Timings::default();
     let (path, simulated) = match &params.recordings {
         Some(p) => (p.clone(), None),
@@ -149,25 +230,11 @@ pub fn run(params: &RobotParams, tick: &(dyn Fn() + Sync)) -> anyhow::Result<Rob
 
     let t = Instant::now();
     let total: usize = episodes.iter().map(|e| e.states.len()).sum();
-    let dparams = DiscretiseParams {
-        components: params.components,
-        restarts: params.restarts,
-        subsample: total.div_ceil(FIT_SAMPLES).max(1),
-        ..DiscretiseParams::default()
-    };
+    let dparams = params.discretise_params(total.div_ceil(FIT_SAMPLES).max(1));
     let discretisation = discretise::discretise(&episodes, &dparams, params.seed)
         .with_context(|| format!("discretising the joint states of {}", path.display()))?;
     timings.gmm_secs = t.elapsed().as_secs_f64();
 
-    let experiment = ExperimentParams {
-        strategies: STRATEGIES.iter().map(|s| s.to_string()).collect(),
-        seeds: params.seeds,
-        seed: params.seed,
-        learner_start: params.learner_start,
-        keep_weights: true,
-        ..ExperimentParams::new("robot")
-    }
-    .check_for(EnvName::Robot)?;
     let demos: Vec<(u32, Vec<usize>)> = episodes
         .iter()
         .zip(&discretisation.sequences)

@@ -79,20 +79,7 @@ impl<'a> RobotSummary<'a> {
         Self {
             adjacent_pairs: run.robot.adjacent_pairs,
             experiment: &run.summary,
-            final_errors: run
-                .summary
-                .strategies
-                .iter()
-                .map(|s| FinalErrors {
-                    baseline: s.baseline.clone(),
-                    feature_error_mean: s.final_feature_error_mean,
-                    feature_error_std: s.final_feature_error_std,
-                    p_value: s.p_value,
-                    reward_error_mean: s.final_reward_error_mean,
-                    reward_error_std: s.final_reward_error_std,
-                    strategy: s.strategy.clone(),
-                })
-                .collect(),
+            final_errors: final_errors(&run.summary),
             gmm: GmmSummary {
                 components: d.n_states(),
                 fit_samples: d.fit_samples,
@@ -118,6 +105,84 @@ impl<'a> RobotSummary<'a> {
             threshold: d.threshold,
         }
     }
+}
+
+/// Every strategy's final errors and test, from the experiment's summary.
+pub fn final_errors(summary: &ExperimentSummary) -> Vec<FinalErrors> {
+    summary
+        .strategies
+        .iter()
+        .map(|s| FinalErrors {
+            baseline: s.baseline.clone(),
+            feature_error_mean: s.final_feature_error_mean,
+            feature_error_std: s.final_feature_error_std,
+            p_value: s.p_value,
+            reward_error_mean: s.final_reward_error_mean,
+            reward_error_std: s.final_reward_error_std,
+            strategy: s.strategy.clone(),
+        })
+        .collect()
+}
+
+/// The robot summary JSON of a sharded run, joined from its parts (any order): the GMM, the
+/// MDP and the rollouts from the part holding seed index 0, the experiment's statistics over
+/// every seed. Byte-identical to the unsharded run's summary (its keys are sorted at every
+/// depth, as a `serde_json::Value` writes them). Returns the experiment summary and the bytes.
+pub fn join(paths: &[std::path::PathBuf]) -> anyhow::Result<(ExperimentSummary, Vec<u8>)> {
+    use crate::experiment::shard;
+    let (f, parts) = shard::join_parts(paths)?;
+    if f.command != "robot" {
+        anyhow::bail!("not parts of `ilirl robot`");
+    }
+    let Some(first) = parts
+        .iter()
+        .find(|p| p.seed_range[0] == 0 && p.seed_range[1] > 0)
+    else {
+        anyhow::bail!("no part holds seed index 0");
+    };
+    let Some(robot) = first.robot.clone() else {
+        anyhow::bail!("the part of shard {} has no robot run", first.shard);
+    };
+    let [params] = f.experiments.as_slice() else {
+        anyhow::bail!(
+            "a robot part holds {} experiments, not one",
+            f.experiments.len()
+        );
+    };
+    let experiment = params
+        .to_params(&f)?
+        .check_for(crate::experiment::EnvName::Robot)?;
+    let Some(histories) = shard::histories(&f, parts).into_iter().next() else {
+        anyhow::bail!("a robot part holds no experiment");
+    };
+    let runs: Vec<_> = experiment
+        .strategies
+        .iter()
+        .zip(histories)
+        .map(
+            |(&strategy, histories)| crate::experiment::run::StrategyRuns {
+                strategy,
+                histories,
+            },
+        )
+        .collect();
+    let summary = crate::experiment::summary::summarise_runs(
+        &experiment,
+        &runs,
+        robot.n_demos,
+        robot.horizon,
+    );
+    let mut doc = robot.summary;
+    let Some(map) = doc.as_object_mut() else {
+        anyhow::bail!("the robot part's summary is not a JSON object");
+    };
+    map.insert("experiment".into(), serde_json::to_value(&summary)?);
+    map.insert(
+        "final_errors".into(),
+        serde_json::to_value(final_errors(&summary))?,
+    );
+    let bytes = serde_json::to_vec_pretty(&doc)?;
+    Ok((summary, bytes))
 }
 
 /// Serialise `value` with its object keys in alphabetical order at every depth, as the

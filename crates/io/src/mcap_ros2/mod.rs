@@ -7,23 +7,29 @@
 //! user's own ROS 2 recording: any topic carrying `sensor_msgs/msg/JointState` in CDR, joints
 //! matched by name.
 //!
-//! Uses only the `mcap`, `re_cdr` and `crc32fast` crates and `crate::atomic`; must not import
-//! the core, models or pipelines. Submodules: `msgs` (schemas, QoS, the CDR messages), `write`
-//! and `read`.
+//! Uses only the `mcap`, `re_cdr` and `crc32fast` crates (and `zstd` and `lz4`, the ones `mcap`
+//! decompresses with) and `crate::atomic`; must not import the core, models or pipelines.
+//! Submodules: `msgs` (schemas, QoS, the CDR messages), `write`, `read`, and `chunks` (damaged
+//! chunks refused before `mcap`'s reader sees them).
 
 use std::fmt;
 use std::path::PathBuf;
 
 use thiserror::Error;
 
+mod chunks;
 mod msgs;
 mod read;
 mod write;
 
+pub use chunks::{CHUNK_LIMIT_BYTES, ChunkProblem, TOTAL_LIMIT_BYTES, TOTAL_PER_FILE_BYTE};
 pub use msgs::{joint_state_schema, offered_qos_profiles, pose_stamped_schema};
 pub use read::{decode, read_file};
 pub use write::{encode, write_file};
 
+/// Largest |position| read as a joint position (rad or m): 16 turns of a revolute joint, far
+/// past any real joint's range and far below the values a damaged file holds.
+pub const MAX_ABS_POSITION: f64 = 100.0;
 /// Topic of the joint states we write and prefer when reading.
 pub const JOINT_STATE_TOPIC: &str = "/joint_states";
 /// Topic of the ball poses we write and read.
@@ -175,6 +181,17 @@ pub enum McapError {
         /// The `mcap` crate's error.
         cause: mcap::McapError,
     },
+    /// A chunk's declared sizes or compressed data do not hold together (checked before the
+    /// `mcap` reader sees the chunk, see `chunks`).
+    #[error("not a valid MCAP file, or a corrupt one: chunk {index} (at byte {offset}): {problem}")]
+    BadChunk {
+        /// Index of the chunk among the file's chunks, from 0.
+        index: usize,
+        /// Byte offset of the chunk record in the file.
+        offset: u64,
+        /// What is wrong.
+        problem: ChunkProblem,
+    },
     /// The `mcap` writer failed.
     #[error("writing MCAP failed: {cause}")]
     Write {
@@ -288,6 +305,23 @@ pub enum McapError {
         joint: String,
         /// The value found.
         value: f64,
+        /// Topic of the message.
+        topic: String,
+        /// Index of the message on its topic, in log-time order from 0.
+        index: usize,
+    },
+    /// A requested joint's position is too large to be a joint angle (rad) or travel (m).
+    #[error(
+        "position of joint `{joint}` is {value:?} in message {index} on {topic}; a joint \
+         position is within +-{limit} (rad or m)"
+    )]
+    PositionOutOfRange {
+        /// The joint.
+        joint: String,
+        /// The value found.
+        value: f64,
+        /// The bound on |position|, [`MAX_ABS_POSITION`].
+        limit: f64,
         /// Topic of the message.
         topic: String,
         /// Index of the message on its topic, in log-time order from 0.

@@ -10,8 +10,8 @@ use super::msgs::{self, JointState, PoseStamped};
 use super::write::check_joint_names;
 use super::{
     BALL_POSE_TOPIC, EPISODE_METADATA_PREFIX, EpisodeKind, EpisodeMeta, JOINT_STATE_SCHEMA,
-    JOINT_STATE_TOPIC, JointRecording, JointSample, MESSAGE_ENCODING, McapError, McapReadError,
-    POSE_STAMPED_SCHEMA, PoseSample,
+    JOINT_STATE_TOPIC, JointRecording, JointSample, MAX_ABS_POSITION, MESSAGE_ENCODING, McapError,
+    McapReadError, POSE_STAMPED_SCHEMA, PoseSample,
 };
 
 struct ChannelInfo {
@@ -34,9 +34,12 @@ struct Contents {
     metadata: Vec<records::Metadata>,
 }
 
-/// Read every record, decompressing chunks and checking chunk, data and summary CRCs.
+/// Read every record, decompressing chunks (after [`super::chunks::check_chunks`]) and checking
+/// chunk, data and summary CRCs.
 fn scan(bytes: &[u8]) -> Result<Contents, McapError> {
     use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    // Damaged chunks first: mcap's streaming decompression can spin on them (`chunks`).
+    super::chunks::check_chunks(bytes)?;
     let corrupt = |cause| McapError::Corrupt { cause };
     // Limit on one record's length, so a corrupt length cannot ask for a huge allocation;
     // records inside compressed chunks may legitimately exceed the file size.
@@ -187,6 +190,19 @@ fn joint_sample(
             index,
         });
     }
+    if let Some((joint, &value)) = joint_names
+        .iter()
+        .zip(&position)
+        .find(|(_, v)| v.abs() > MAX_ABS_POSITION)
+    {
+        return Err(McapError::PositionOutOfRange {
+            joint: (*joint).to_owned(),
+            value,
+            limit: MAX_ABS_POSITION,
+            topic: topic.to_owned(),
+            index,
+        });
+    }
     Ok(JointSample {
         stamp_ns: stamp_ns(&js.header.stamp, msg.log_time, topic, index)?,
         position,
@@ -254,7 +270,10 @@ fn parse_episode(m: &records::Metadata) -> Result<EpisodeMeta, McapError> {
 ///   an error.
 /// - Joints are matched by name: a message may list more joints, in any order; the sample's
 ///   vectors follow `joint_names`. A requested joint missing from a message is an error naming
-///   the joint and the message index; so is a NaN or infinite requested position.
+///   the joint and the message index; so is a NaN or infinite requested position, or one
+///   beyond +-[`MAX_ABS_POSITION`].
+/// - Chunks are checked before they are read (`chunks`): declared sizes against limits, the
+///   data decompressed into a bounded buffer against its size and CRC.
 /// - `velocity` and `effort` are left empty when a message's sequences are empty (ROS allows
 ///   that); otherwise they are reordered like `position`, and may hold NaN.
 /// - `stamp_ns` is the header stamp, or the log time when the header stamp is unset (0).

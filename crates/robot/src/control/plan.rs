@@ -327,8 +327,6 @@ pub fn plan_demonstration(
 ) -> Result<Script, PlanError> {
     let workspace = planner.workspace;
     let cup = Vector3::from(workspace.cup_floor_center_m);
-    let obstacle = Vector3::from(workspace.obstacle_center_m);
-    let half = Vector3::from(workspace.obstacle_half_extents_m);
     let mut last_error = None;
     // Draw start, route and via points until the planned path clears the obstacle.
     for _attempt in 0..ATTEMPTS {
@@ -347,69 +345,21 @@ pub fn plan_demonstration(
             _ => Route::FarSide,
         };
         let above_z = cup.z + workspace.cup_height_m + rng.gen_range(0.10..=0.14);
-        let top = obstacle.z + half.z;
-        let via: Vec<Vector3<f64>> = match route {
-            Route::Over => {
-                let z = top + rng.gen_range(0.14..=0.2);
-                vec![
-                    Vector3::new(
-                        obstacle.x + rng.gen_range(-0.05..=0.05),
-                        obstacle.y + half.y + 0.12,
-                        z,
-                    ),
-                    Vector3::new(
-                        obstacle.x + rng.gen_range(-0.05..=0.05),
-                        obstacle.y - half.y - 0.12,
-                        z,
-                    ),
-                ]
-            }
-            Route::NearSide => {
-                let x = obstacle.x - half.x - rng.gen_range(0.10..=0.16);
-                let z = rng.gen_range(0.2..=0.3);
-                vec![
-                    Vector3::new(x, obstacle.y + half.y + 0.05, z),
-                    Vector3::new(x, obstacle.y - half.y - 0.05, z),
-                ]
-            }
-            Route::FarSide => {
-                let x = obstacle.x + half.x + rng.gen_range(0.12..=0.18);
-                let z = top + rng.gen_range(0.02..=0.10);
-                vec![
-                    Vector3::new(x, obstacle.y + half.y + 0.05, z),
-                    Vector3::new(x, obstacle.y - half.y - 0.05, z),
-                ]
-            }
-        };
+        let via = via_points(route, &workspace, rng);
         // Pour direction: outwards from the robot, jittered; where the arm cannot tip that
         // way, the demonstrator turns to pour sideways or back. The tray centre sits upstream
         // so that the ball, leaving over the downhill wall, falls near the cup's axis.
-        let radial = Vector3::new(cup.x, cup.y, 0.0).normalize();
         let yaw = rng.gen_range(-0.35..=0.35);
-        let mut planned = None;
-        for turn in [0.0_f64, 45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0] {
-            let pour =
-                nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), yaw + turn.to_radians())
-                    * radial;
-            let above = Vector3::new(cup.x, cup.y, above_z) - pour * 0.035;
-            let mut points = vec![start];
-            points.extend(via.iter().copied());
-            points.push(above);
-            let transit = match planner.cartesian_path(&q0, &points, 0.01) {
-                Ok(w) => w,
-                Err(e) => {
-                    last_error = Some(e);
-                    continue;
-                }
-            };
-            match tip_path(planner, params, &transit[transit.len() - 1], above, pour) {
-                Ok(tip) => {
-                    planned = Some((transit, tip));
-                    break;
-                }
-                Err(e) => last_error = Some(e),
-            }
-        }
+        let planned = plan_pour(
+            planner,
+            params,
+            &q0,
+            start,
+            &via,
+            above_z,
+            yaw,
+            &mut last_error,
+        );
         let Some((transit, tip)) = planned else {
             continue;
         };
@@ -439,6 +389,92 @@ pub fn plan_demonstration(
         episode: "demonstration",
         attempts: ATTEMPTS,
     }))
+}
+
+/// The via points of `route` around the obstacle (world, metres), drawn from `rng`.
+fn via_points(route: Route, workspace: &Workspace, rng: &mut seed::Rng) -> Vec<Vector3<f64>> {
+    let obstacle = Vector3::from(workspace.obstacle_center_m);
+    let half = Vector3::from(workspace.obstacle_half_extents_m);
+    let top = obstacle.z + half.z;
+    match route {
+        Route::Over => {
+            let z = top + rng.gen_range(0.14..=0.2);
+            vec![
+                Vector3::new(
+                    obstacle.x + rng.gen_range(-0.05..=0.05),
+                    obstacle.y + half.y + 0.12,
+                    z,
+                ),
+                Vector3::new(
+                    obstacle.x + rng.gen_range(-0.05..=0.05),
+                    obstacle.y - half.y - 0.12,
+                    z,
+                ),
+            ]
+        }
+        Route::NearSide => {
+            let x = obstacle.x - half.x - rng.gen_range(0.10..=0.16);
+            let z = rng.gen_range(0.2..=0.3);
+            vec![
+                Vector3::new(x, obstacle.y + half.y + 0.05, z),
+                Vector3::new(x, obstacle.y - half.y - 0.05, z),
+            ]
+        }
+        Route::FarSide => {
+            let x = obstacle.x + half.x + rng.gen_range(0.12..=0.18);
+            let z = top + rng.gen_range(0.02..=0.10);
+            vec![
+                Vector3::new(x, obstacle.y + half.y + 0.05, z),
+                Vector3::new(x, obstacle.y - half.y - 0.05, z),
+            ]
+        }
+    }
+}
+
+/// Joint waypoints, each a configuration in radians.
+type JointPath = Vec<Vec<f64>>;
+
+/// The transit through `via` to above the cup and the tip that pours: outwards from the robot
+/// turned by `yaw`, else the first of the turns (45, 90, 135 and 180 degrees either way) the arm
+/// can reach. Records the last planning error in `last_error`.
+#[allow(clippy::too_many_arguments)]
+fn plan_pour(
+    planner: &Planner,
+    params: &DemoParams,
+    q0: &[f64],
+    start: Vector3<f64>,
+    via: &[Vector3<f64>],
+    above_z: f64,
+    yaw: f64,
+    last_error: &mut Option<PlanError>,
+) -> Option<(JointPath, JointPath)> {
+    let cup = Vector3::from(planner.workspace.cup_floor_center_m);
+    let radial = Vector3::new(cup.x, cup.y, 0.0).normalize();
+    let mut planned = None;
+    for turn in [0.0_f64, 45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0] {
+        let pour =
+            nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), yaw + turn.to_radians())
+                * radial;
+        let above = Vector3::new(cup.x, cup.y, above_z) - pour * 0.035;
+        let mut points = vec![start];
+        points.extend(via.iter().copied());
+        points.push(above);
+        let transit = match planner.cartesian_path(q0, &points, 0.01) {
+            Ok(w) => w,
+            Err(e) => {
+                *last_error = Some(e);
+                continue;
+            }
+        };
+        match tip_path(planner, params, &transit[transit.len() - 1], above, pour) {
+            Ok(tip) => {
+                planned = Some((transit, tip));
+                break;
+            }
+            Err(e) => *last_error = Some(e),
+        }
+    }
+    planned
 }
 
 /// Plans an exploration episode: a horizontal-spoon start and

@@ -20,6 +20,11 @@ pub use gmm::{MAX_REG_ESCALATIONS, REG_ESCALATION_FACTOR};
 pub use graph::{log_gaussian_overlap, reward_weights};
 pub use linalg::{DIM, Mat7};
 
+/// Largest |joint position| (rad) the discretiser accepts: 16 turns, far past any real
+/// joint's range. Larger values are damaged data, and squared distances between them can
+/// overflow to infinity inside linfa's k-means++ initialisation (a panic in its sampler).
+pub const MAX_ABS_JOINT_RAD: f64 = 100.0;
+
 /// One recorded episode in joint space.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Episode {
@@ -161,6 +166,18 @@ pub enum DiscretiseError {
         sample_index: usize,
         joint: usize,
         value: f64,
+    },
+    /// A joint position is too large to be a joint angle.
+    #[error(
+        "episode {episode_id}, sample {sample_index}: joint {joint} is {value:?} rad, beyond \
+         +-{limit} rad: not a joint angle"
+    )]
+    SampleOutOfRange {
+        episode_id: u32,
+        sample_index: usize,
+        joint: usize,
+        value: f64,
+        limit: f64,
     },
     /// EM cannot place K components on fewer than K distinct points.
     #[error(
@@ -316,7 +333,8 @@ pub fn discretise_observed(
 ) -> Result<Discretisation, DiscretiseError> {
     params.check()?;
 
-    // Validate all input before the expensive fit, so a bad recording fails in milliseconds.
+    // Validate all input before the expensive fit, so a bad recording fails in milliseconds,
+    // and before linfa sees it: finite and within +-MAX_ABS_JOINT_RAD.
     for ep in episodes {
         for (i, q) in ep.states.iter().enumerate() {
             if let Some((j, &v)) = q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
@@ -325,6 +343,19 @@ pub fn discretise_observed(
                     sample_index: i,
                     joint: j,
                     value: v,
+                });
+            }
+            if let Some((j, &v)) = q
+                .iter()
+                .enumerate()
+                .find(|(_, v)| v.abs() > MAX_ABS_JOINT_RAD)
+            {
+                return Err(DiscretiseError::SampleOutOfRange {
+                    episode_id: ep.id,
+                    sample_index: i,
+                    joint: j,
+                    value: v,
+                    limit: MAX_ABS_JOINT_RAD,
                 });
             }
         }

@@ -10,6 +10,8 @@
 
 mod load;
 
+pub use load::{check_collision_primitives, validate};
+
 use std::path::PathBuf;
 
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Unit, UnitQuaternion, Vector3};
@@ -93,6 +95,73 @@ pub enum KinematicsError {
         upper: f64,
         effort: f64,
     },
+    #[error("{element} {field}=\"{value}\" is not finite")]
+    NonFinite {
+        /// The URDF element, e.g. `<link name="panda_link3"> <inertial>`.
+        element: String,
+        /// The attribute, e.g. `mass` or `origin xyz[1]`.
+        field: String,
+        value: f64,
+    },
+    #[error(
+        "<link name=\"{link}\"> <mass value=\"{value}\">: the mass must be > 0 (kg); only a \
+         link without <inertial> (mass and inertia all zero) is a massless frame"
+    )]
+    BadMass { link: String, value: f64 },
+    #[error(
+        "<link name=\"{link}\"> <inertia ixx=\"{}\" ixy=\"{}\" ixz=\"{}\" iyy=\"{}\" iyz=\"{}\" \
+         izz=\"{}\">: {problem} (principal moments {principal:?} kg m^2)",
+        inertia[0], inertia[1], inertia[2], inertia[3], inertia[4], inertia[5]
+    )]
+    BadInertia {
+        link: String,
+        /// ixx, ixy, ixz, iyy, iyz, izz (kg m^2).
+        inertia: [f64; 6],
+        /// Eigenvalues of the tensor, ascending.
+        principal: [f64; 3],
+        problem: &'static str,
+    },
+    #[error("{element} <{shape} {field}=\"{value}\">: must be {requirement}")]
+    BadGeometry {
+        /// The `<visual>` or `<collision>` element and its link.
+        element: String,
+        shape: &'static str,
+        field: &'static str,
+        value: f64,
+        requirement: &'static str,
+    },
+    #[error("{element} <mesh filename=\"{filename}\">: {problem}")]
+    BadMesh {
+        element: String,
+        filename: String,
+        problem: String,
+    },
+    #[error(
+        "<joint name=\"{joint}\"> <limit lower=\"{lower}\" upper=\"{upper}\" effort=\"{effort}\" \
+         velocity=\"{velocity}\">: needs lower <= upper and effort, velocity >= 0"
+    )]
+    BadJointLimit {
+        joint: String,
+        lower: f64,
+        upper: f64,
+        effort: f64,
+        velocity: f64,
+    },
+    #[error("two <{what}> elements are named \"{name}\"; names must be unique")]
+    DuplicateName { what: &'static str, name: String },
+    #[error(
+        "the joints form a loop through links {}: a URDF must be a tree (one parent per link, \
+         one root)",
+        links.join(" -> ")
+    )]
+    Cycle { links: Vec<String> },
+    #[error(
+        "the URDF has {} root links ({}): a URDF must be a tree with exactly one link that is \
+         no joint's child",
+        roots.len(),
+        roots.join(", ")
+    )]
+    Roots { roots: Vec<String> },
     #[error("link {link} is not on the chain from {root} to {tip}")]
     LinkNotOnChain {
         link: String,

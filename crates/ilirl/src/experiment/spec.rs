@@ -1,0 +1,584 @@
+//! Experiment specs: one TOML file describes an experiment or a sweep over the choices the
+//! paper leaves open. Top-level keys set the run (seeds, seed, strategies) and any choice as a
+//! single value; `[axes]` lists values per choice, and the sweep runs their Cartesian product
+//! (the *cells*), in the fixed axis order of [`AXES`], the first axis varying slowest.
+//!
+//! ```toml
+//! seeds = 50
+//! seed = 0
+//! strategies = ["random", "r-cirl", "p-cirl", "anti-r", "batch", "spirl-0.01"]
+//! learner_start = "minibatch"        # a choice as a single value
+//! [axes]
+//! env = ["hanoi", "grid3"]
+//! expert = ["hard", "soft"]
+//! optimizer = ["sgd", "adam"]
+//! ```
+//!
+//! Every choice (the axis names of [`AXES`]) takes the values its [`Axis::parse`] accepts:
+//! `env` grid1 | grid2 | grid3 | hanoi; `learner_start` minibatch | global; `normalise` none |
+//! discount; `error_scale` a number > 0; `expert` hard | soft; `features` rbf16 | onehot |
+//! blocks16; `w_star_scale` a number > 0 (||w*||_1); `w0_range` a number a > 0 (w0 ~
+//! U[-a, a]^d); `horizon` an integer or "inf"; `demos` "standard" | "lattice-K" | "random-K"
+//! (K demonstrations); `optimizer` "sgd" (eta = 1/t) | "sgd-C" (eta = C/t) | "adagrad" |
+//! "adagrad-ETA" | "adam" | "adam-ETA"; `suboptimal` and `slip` probabilities in [0, 1];
+//! `mc_rollouts` a positive integer or "exact". Unknown keys, bad values and empty axes are
+//! errors naming the file, the key and the line, before any work.
+
+use std::path::Path;
+
+use anyhow::{Context, bail};
+use serde::Deserialize;
+
+use ilirl_core::env::{Choices, DemoStarts, EnvName};
+use ilirl_core::irl::{Horizon, Optimizer};
+use ilirl_core::mdp::grid::Features;
+use ilirl_core::teach::{Expert, LearnerStart, Normalise, Strategy};
+
+/// The choices, in the order cells are enumerated (the first varies slowest).
+pub const AXES: [&str; 14] = [
+    "env",
+    "learner_start",
+    "normalise",
+    "expert",
+    "optimizer",
+    "features",
+    "w_star_scale",
+    "w0_range",
+    "horizon",
+    "demos",
+    "error_scale",
+    "suboptimal",
+    "slip",
+    "mc_rollouts",
+];
+
+/// Default adaptive step sizes (the spec can give others: "adam-0.1").
+pub const ADAM_ETA: f64 = 0.05;
+pub const ADAGRAD_ETA: f64 = 0.5;
+
+/// One cell's settings: every choice, defaults = the paper run's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    pub env: EnvName,
+    pub learner_start: LearnerStart,
+    pub normalise: Normalise,
+    pub error_scale: f64,
+    pub optimizer: Optimizer,
+    pub choices: Choices,
+    pub w0_range: f64,
+    pub suboptimal: f64,
+    pub slip: f64,
+    pub mc_rollouts: Option<usize>,
+    /// `(axis, value)` of every swept axis, in [`AXES`] order: the cell's name.
+    pub labels: Vec<(String, String)>,
+}
+
+impl Default for Cell {
+    fn default() -> Self {
+        Cell {
+            env: EnvName::Grid1,
+            learner_start: LearnerStart::default(),
+            normalise: Normalise::default(),
+            error_scale: 1.0,
+            optimizer: Optimizer::InverseT,
+            choices: Choices::default(),
+            w0_range: 1.0,
+            suboptimal: 0.0,
+            slip: 0.0,
+            mc_rollouts: None,
+            labels: Vec::new(),
+        }
+    }
+}
+
+impl Cell {
+    /// `env=hanoi expert=soft` (the swept axes only).
+    pub fn name(&self) -> String {
+        self.labels
+            .iter()
+            .map(|(a, v)| format!("{a}={v}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+}
+
+/// One value of one axis, parsed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Axis {
+    Env(EnvName),
+    LearnerStart(LearnerStart),
+    Normalise(Normalise),
+    ErrorScale(f64),
+    Expert(Expert),
+    Features(Features),
+    WStarScale(f64),
+    W0Range(f64),
+    Horizon(Horizon),
+    Demos(DemoStarts),
+    Optimizer(Optimizer),
+    Suboptimal(f64),
+    Slip(f64),
+    McRollouts(Option<usize>),
+}
+
+fn positive(v: &toml::Value, what: &str) -> Result<f64, String> {
+    let x = match v {
+        toml::Value::Float(x) => *x,
+        toml::Value::Integer(i) => *i as f64,
+        other => return Err(format!("expected a number ({what}), got {other}")),
+    };
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("expected a finite number > 0 ({what}), got {x}"))
+    }
+}
+
+fn probability(v: &toml::Value) -> Result<f64, String> {
+    let x = match v {
+        toml::Value::Float(x) => *x,
+        toml::Value::Integer(i) => *i as f64,
+        other => return Err(format!("expected a probability in [0, 1], got {other}")),
+    };
+    if (0.0..=1.0).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!("expected a probability in [0, 1], got {x}"))
+    }
+}
+
+fn text<'v>(v: &'v toml::Value, expected: &str) -> Result<&'v str, String> {
+    v.as_str()
+        .ok_or_else(|| format!("expected a string ({expected}), got {v}"))
+}
+
+/// `name-X` with X a positive number, or `name` alone (then `None`).
+fn suffixed(s: &str, name: &str) -> Option<Result<Option<f64>, String>> {
+    if s == name {
+        return Some(Ok(None));
+    }
+    let rest = s.strip_prefix(name)?.strip_prefix('-')?;
+    Some(match rest.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
+        _ => Err(format!("{s:?}: the number after {name}- must be > 0")),
+    })
+}
+
+impl Axis {
+    /// Parse one value of axis `axis`.
+    pub fn parse(axis: &str, v: &toml::Value) -> Result<Axis, String> {
+        Ok(match axis {
+            "env" => Axis::Env(
+                EnvName::parse(text(v, "grid1, grid2, grid3 or hanoi")?)
+                    .map_err(|e| e.to_string())?,
+            ),
+            "learner_start" => Axis::LearnerStart(match text(v, "minibatch or global")? {
+                "minibatch" => LearnerStart::Minibatch,
+                "global" => LearnerStart::Global,
+                other => return Err(format!("{other:?}: expected minibatch or global")),
+            }),
+            "normalise" => Axis::Normalise(match text(v, "none or discount")? {
+                "none" => Normalise::None,
+                "discount" => Normalise::Discount,
+                other => return Err(format!("{other:?}: expected none or discount")),
+            }),
+            "error_scale" => Axis::ErrorScale(positive(v, "a factor on the reported errors")?),
+            "expert" => {
+                let s = text(v, "hard or soft")?;
+                Axis::Expert(
+                    Expert::parse(s).ok_or_else(|| format!("{s:?}: expected hard or soft"))?,
+                )
+            }
+            "features" => {
+                let s = text(v, "rbf16, onehot or blocks16")?;
+                Axis::Features(
+                    Features::parse(s)
+                        .ok_or_else(|| format!("{s:?}: expected rbf16, onehot or blocks16"))?,
+                )
+            }
+            "w_star_scale" => Axis::WStarScale(positive(v, "||w*||_1")?),
+            "w0_range" => Axis::W0Range(positive(v, "w0 ~ U[-a, a]^d")?),
+            "horizon" => Axis::Horizon(match v {
+                toml::Value::Integer(h) if *h >= 1 => Horizon::Finite(*h as usize),
+                toml::Value::String(s) if s == "inf" => Horizon::Infinite,
+                other => return Err(format!("expected an integer >= 1 or \"inf\", got {other}")),
+            }),
+            "demos" => {
+                let s = text(v, "standard, lattice-K or random-K")?;
+                let count = |rest: &str| {
+                    rest.parse::<usize>()
+                        .ok()
+                        .filter(|&k| k >= 1)
+                        .ok_or_else(|| format!("{s:?}: K must be an integer >= 1"))
+                };
+                Axis::Demos(if s == "standard" {
+                    DemoStarts::Standard
+                } else if let Some(k) = s.strip_prefix("lattice-") {
+                    DemoStarts::Lattice { count: count(k)? }
+                } else if let Some(k) = s.strip_prefix("random-") {
+                    DemoStarts::Random { count: count(k)? }
+                } else {
+                    return Err(format!("{s:?}: expected standard, lattice-K or random-K"));
+                })
+            }
+            "optimizer" => {
+                let s = text(v, "sgd, sgd-C, adagrad, adagrad-ETA, adam or adam-ETA")?;
+                Axis::Optimizer(if let Some(c) = suffixed(s, "sgd") {
+                    match c? {
+                        None => Optimizer::InverseT,
+                        Some(c) => Optimizer::Sgd { c },
+                    }
+                } else if let Some(eta) = suffixed(s, "adagrad") {
+                    Optimizer::adagrad(eta?.unwrap_or(ADAGRAD_ETA))
+                } else if let Some(eta) = suffixed(s, "adam") {
+                    Optimizer::adam(eta?.unwrap_or(ADAM_ETA))
+                } else {
+                    return Err(format!(
+                        "{s:?}: expected sgd, sgd-C, adagrad, adagrad-ETA, adam or adam-ETA"
+                    ));
+                })
+            }
+            "suboptimal" => Axis::Suboptimal(probability(v)?),
+            "slip" => Axis::Slip(probability(v)?),
+            "mc_rollouts" => Axis::McRollouts(match v {
+                toml::Value::Integer(n) if *n >= 1 => Some(*n as usize),
+                toml::Value::String(s) if s == "exact" => None,
+                other => {
+                    return Err(format!(
+                        "expected an integer >= 1 or \"exact\", got {other}"
+                    ));
+                }
+            }),
+            other => return Err(format!("unknown axis {other:?}; the axes are {AXES:?}")),
+        })
+    }
+
+    fn apply(&self, cell: &mut Cell) {
+        match *self {
+            Axis::Env(e) => cell.env = e,
+            Axis::LearnerStart(s) => cell.learner_start = s,
+            Axis::Normalise(n) => cell.normalise = n,
+            Axis::ErrorScale(x) => cell.error_scale = x,
+            Axis::Expert(e) => cell.choices.expert = e,
+            Axis::Features(f) => cell.choices.features = f,
+            Axis::WStarScale(x) => cell.choices.w_star_scale = Some(x),
+            Axis::W0Range(a) => cell.w0_range = a,
+            Axis::Horizon(h) => cell.choices.horizon = Some(h),
+            Axis::Demos(d) => cell.choices.demos = d,
+            Axis::Optimizer(o) => cell.optimizer = o,
+            Axis::Suboptimal(p) => cell.suboptimal = p,
+            Axis::Slip(p) => cell.slip = p,
+            Axis::McRollouts(n) => cell.mc_rollouts = n,
+        }
+    }
+}
+
+/// A parsed spec: the run and its cells.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepSpec {
+    pub seeds: usize,
+    pub seed: u64,
+    pub strategies: Vec<String>,
+    /// The swept axes with their values' labels, in [`AXES`] order.
+    pub axes: Vec<(String, Vec<String>)>,
+    pub cells: Vec<Cell>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpec {
+    seeds: Option<toml::Spanned<i64>>,
+    seed: Option<toml::Spanned<i64>>,
+    strategies: Option<toml::Spanned<Vec<toml::Spanned<String>>>>,
+    env: Option<toml::Spanned<toml::Value>>,
+    learner_start: Option<toml::Spanned<toml::Value>>,
+    normalise: Option<toml::Spanned<toml::Value>>,
+    error_scale: Option<toml::Spanned<toml::Value>>,
+    expert: Option<toml::Spanned<toml::Value>>,
+    features: Option<toml::Spanned<toml::Value>>,
+    w_star_scale: Option<toml::Spanned<toml::Value>>,
+    w0_range: Option<toml::Spanned<toml::Value>>,
+    horizon: Option<toml::Spanned<toml::Value>>,
+    demos: Option<toml::Spanned<toml::Value>>,
+    optimizer: Option<toml::Spanned<toml::Value>>,
+    suboptimal: Option<toml::Spanned<toml::Value>>,
+    slip: Option<toml::Spanned<toml::Value>>,
+    mc_rollouts: Option<toml::Spanned<toml::Value>>,
+    axes: Option<toml::Table>,
+}
+
+impl RawSpec {
+    fn single(&self, axis: &str) -> Option<&toml::Spanned<toml::Value>> {
+        match axis {
+            "env" => self.env.as_ref(),
+            "learner_start" => self.learner_start.as_ref(),
+            "normalise" => self.normalise.as_ref(),
+            "error_scale" => self.error_scale.as_ref(),
+            "expert" => self.expert.as_ref(),
+            "features" => self.features.as_ref(),
+            "w_star_scale" => self.w_star_scale.as_ref(),
+            "w0_range" => self.w0_range.as_ref(),
+            "horizon" => self.horizon.as_ref(),
+            "demos" => self.demos.as_ref(),
+            "optimizer" => self.optimizer.as_ref(),
+            "suboptimal" => self.suboptimal.as_ref(),
+            "slip" => self.slip.as_ref(),
+            "mc_rollouts" => self.mc_rollouts.as_ref(),
+            _ => None,
+        }
+    }
+}
+
+/// The 1-based line of byte `offset` in `text`.
+fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()
+        .iter()
+        .take(offset)
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The label a value is shown with in tables: a string as it is, a number as written.
+fn label(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// Read and check the spec at `path`.
+pub fn read(path: &Path) -> anyhow::Result<SweepSpec> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read spec {}", path.display()))?;
+    parse(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+}
+
+/// Parse and check a spec's text; errors name the key and the line.
+pub fn parse(text: &str) -> Result<SweepSpec, String> {
+    let raw: RawSpec = toml::from_str(text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| format!("line {}: ", line_of(text, s.start)))
+            .unwrap_or_default();
+        format!("{at}{}", e.message())
+    })?;
+    let at = |span: std::ops::Range<usize>| line_of(text, span.start);
+    let seeds = match &raw.seeds {
+        None => 50,
+        Some(s) if *s.get_ref() >= 1 => *s.get_ref() as usize,
+        Some(s) => {
+            return Err(format!(
+                "line {}: seeds = {}: expected an integer >= 1",
+                at(s.span()),
+                s.get_ref()
+            ));
+        }
+    };
+    let seed = match &raw.seed {
+        None => 0,
+        Some(s) if *s.get_ref() >= 0 => *s.get_ref() as u64,
+        Some(s) => {
+            return Err(format!(
+                "line {}: seed = {}: expected an integer >= 0",
+                at(s.span()),
+                s.get_ref()
+            ));
+        }
+    };
+    let strategies: Vec<String> = match &raw.strategies {
+        None => crate::experiment::paper::CIRL_STRATEGIES
+            .iter()
+            .chain(&crate::experiment::paper::SPIRL_STRATEGIES)
+            .map(|s| s.to_string())
+            .collect(),
+        Some(list) => {
+            if list.get_ref().is_empty() {
+                return Err(format!(
+                    "line {}: strategies: the list is empty",
+                    at(list.span())
+                ));
+            }
+            for s in list.get_ref() {
+                Strategy::parse(s.get_ref())
+                    .map_err(|e| format!("line {}: strategies: {e}", at(s.span())))?;
+            }
+            list.get_ref().iter().map(|s| s.get_ref().clone()).collect()
+        }
+    };
+    let mut base = Cell::default();
+    for axis in AXES {
+        if let Some(v) = raw.single(axis) {
+            let parsed = Axis::parse(axis, v.get_ref())
+                .map_err(|e| format!("line {}: {axis}: {e}", at(v.span())))?;
+            parsed.apply(&mut base);
+        }
+    }
+    let table = raw.axes.clone().unwrap_or_default();
+    // Axis values with their lines: the table's values carry no spans, so find each key's
+    // line in the text of the [axes] section.
+    let axes_start = text.find("[axes]").unwrap_or(0);
+    let key_line = |key: &str| {
+        text[axes_start..]
+            .lines()
+            .position(|l| {
+                l.trim_start()
+                    .strip_prefix(key)
+                    .is_some_and(|r| r.trim_start().starts_with('='))
+            })
+            .map_or(line_of(text, axes_start), |k| line_of(text, axes_start) + k)
+    };
+    for key in table.keys() {
+        if !AXES.contains(&key.as_str()) {
+            return Err(format!(
+                "line {}: [axes] {key}: unknown axis; the axes are {}",
+                key_line(key),
+                AXES.join(", ")
+            ));
+        }
+        if raw.single(key).is_some() {
+            return Err(format!(
+                "line {}: [axes] {key}: also set as a single value at the top; keep one",
+                key_line(key)
+            ));
+        }
+    }
+    let mut swept: Vec<(String, Vec<(Axis, String)>)> = Vec::new();
+    for axis in AXES {
+        let Some(v) = table.get(axis) else { continue };
+        let line = key_line(axis);
+        let values = v
+            .as_array()
+            .ok_or_else(|| format!("line {line}: [axes] {axis}: expected a list of values"))?;
+        if values.is_empty() {
+            return Err(format!("line {line}: [axes] {axis}: the list is empty"));
+        }
+        let mut parsed = Vec::new();
+        for value in values {
+            let a =
+                Axis::parse(axis, value).map_err(|e| format!("line {line}: [axes] {axis}: {e}"))?;
+            let l = label(value);
+            if parsed.iter().any(|(_, other)| *other == l) {
+                return Err(format!("line {line}: [axes] {axis}: {l} is listed twice"));
+            }
+            parsed.push((a, l));
+        }
+        swept.push((axis.to_string(), parsed));
+    }
+    let mut cells = vec![base];
+    for (axis, values) in &swept {
+        cells = cells
+            .into_iter()
+            .flat_map(|cell| {
+                values.iter().map(move |(a, l)| {
+                    let mut c = cell.clone();
+                    a.apply(&mut c);
+                    c.labels.push((axis.clone(), l.clone()));
+                    c
+                })
+            })
+            .collect();
+    }
+    const MAX_CELLS: usize = 10_000;
+    if cells.len() > MAX_CELLS {
+        return Err(format!(
+            "the axes make {} cells, more than {MAX_CELLS}; sweep fewer values",
+            cells.len()
+        ));
+    }
+    for c in &cells {
+        if c.env == EnvName::Hanoi && c.choices.features != Features::Rbf16 {
+            // Checked again when the task is built; caught here before any work.
+            if !swept.iter().any(|(a, _)| a == "env") {
+                return Err(format!(
+                    "features = {}: only the gridworlds have other features than their own",
+                    c.choices.features.name()
+                ));
+            }
+        }
+    }
+    Ok(SweepSpec {
+        seeds,
+        seed,
+        strategies,
+        axes: swept
+            .into_iter()
+            .map(|(a, vs)| (a, vs.into_iter().map(|(_, l)| l).collect()))
+            .collect(),
+        cells,
+    })
+}
+
+/// Read a spec for `ilirl sweep`, with `bail!` on an empty sweep.
+pub fn read_sweep(path: &Path) -> anyhow::Result<SweepSpec> {
+    let spec = read(path)?;
+    if spec.cells.is_empty() {
+        bail!("{}: the spec makes no cell", path.display());
+    }
+    Ok(spec)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_spec_makes_the_product_of_its_axes_in_axis_order() {
+        let spec = parse(
+            "seeds = 3\nstrategies = [\"random\", \"r-cirl\"]\nlearner_start = \"global\"\n\
+             [axes]\nexpert = [\"hard\", \"soft\"]\nenv = [\"hanoi\", \"grid1\"]\n\
+             optimizer = [\"sgd\", \"adam-0.1\"]\n",
+        )
+        .unwrap();
+        assert_eq!(spec.seeds, 3);
+        assert_eq!(spec.cells.len(), 8);
+        // env varies slowest, then expert, then optimizer.
+        assert_eq!(spec.cells[0].name(), "env=hanoi expert=hard optimizer=sgd");
+        assert_eq!(
+            spec.cells[7].name(),
+            "env=grid1 expert=soft optimizer=adam-0.1"
+        );
+        assert!(
+            spec.cells
+                .iter()
+                .all(|c| c.learner_start == LearnerStart::Global)
+        );
+        assert_eq!(spec.cells[1].optimizer, Optimizer::adam(0.1));
+    }
+
+    #[test]
+    fn errors_name_the_key_and_the_line() {
+        for (text, needles) in [
+            ("seeds = 3\nbogus = 1\n", vec!["line 2", "bogus"]),
+            ("seeds = 0\n", vec!["line 1", "seeds"]),
+            ("[axes]\nenv = []\n", vec!["line 2", "env", "empty"]),
+            (
+                "[axes]\nenv = [\"grid9\"]\n",
+                vec!["line 2", "env", "grid9"],
+            ),
+            (
+                "seed = 1\n[axes]\noptimizer = [\"adamw\"]\n",
+                vec!["line 3", "optimizer", "adamw"],
+            ),
+            (
+                "[axes]\ncolour = [1]\n",
+                vec!["line 2", "colour", "unknown axis"],
+            ),
+            (
+                "strategies = [\"random\", \"greedy\"]\n",
+                vec!["line 1", "strategies", "greedy"],
+            ),
+            ("horizon = 0\n", vec!["line 1", "horizon"]),
+            ("[axes]\nslip = [0.1, 1.5]\n", vec!["line 2", "slip", "1.5"]),
+            (
+                "env = \"hanoi\"\n[axes]\nenv = [\"grid1\"]\n",
+                vec!["line 3", "env", "keep one"],
+            ),
+        ] {
+            let e = parse(text).unwrap_err();
+            for n in needles {
+                assert!(e.contains(n), "{text:?}: expected {n:?} in {e:?}");
+            }
+        }
+    }
+}

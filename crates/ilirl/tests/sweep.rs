@@ -1,0 +1,130 @@
+//! `ilirl sweep`: specs, cells, the claims atlas.
+
+use std::path::Path;
+use std::process::Output;
+
+use crate::common::{ilirl, tempdir};
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const SPEC: &str = "seeds = 4\nseed = 3\n\
+    strategies = [\"random\", \"r-cirl\", \"anti-r\", \"batch\", \"spirl-0.1\"]\n\
+    [axes]\nlearner_start = [\"minibatch\", \"global\"]\noptimizer = [\"sgd\", \"adam\"]\n\
+    env = [\"hanoi\"]\n";
+
+#[test]
+fn a_sweep_is_bit_identical_at_one_and_two_threads() {
+    let dir = tempdir().unwrap();
+    let spec = dir.path().join("s.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+    let mut atlases = Vec::new();
+    for threads in ["1", "2"] {
+        let atlas = dir.path().join(format!("atlas-{threads}.json"));
+        let out = ilirl(&[
+            "sweep",
+            s(&spec),
+            "--threads",
+            threads,
+            "--summary",
+            s(&atlas),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        atlases.push((std::fs::read(&atlas).unwrap(), out.stdout));
+    }
+    assert_eq!(atlases[0], atlases[1]);
+    let doc: serde_json::Value = serde_json::from_slice(&atlases[0].0).unwrap();
+    let cells = doc["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 4);
+    assert_eq!(cells[1]["axes"]["optimizer"], "adam");
+    let claim = &cells[0]["claims"]["r-cirl < random"];
+    for key in ["mean_diff", "ratio", "ci", "p", "p_holm", "holds"] {
+        assert!(!claim[key].is_null(), "{key} missing in {claim}");
+    }
+    assert!(claim["p_holm"].as_f64().unwrap() >= claim["p"].as_f64().unwrap());
+}
+
+#[test]
+fn a_default_cell_is_the_experiment_command() {
+    let dir = tempdir().unwrap();
+    let spec = dir.path().join("s.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+    let atlas = dir.path().join("atlas.json");
+    let out = ilirl(&["sweep", s(&spec), "--summary", s(&atlas)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let summary = dir.path().join("e.json");
+    let out = ilirl(&[
+        "experiment",
+        "--env",
+        "hanoi",
+        "--seeds",
+        "4",
+        "--seed",
+        "3",
+        "--strategies",
+        "random,r-cirl,anti-r,batch,spirl-0.1",
+        "--summary",
+        s(&summary),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let atlas: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&atlas).unwrap()).unwrap();
+    let exp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    // Cell 0: learner_start=minibatch, optimizer=sgd (1/t): the paper's defaults.
+    let cell = &atlas["cells"][0];
+    for st in exp["experiments"][0]["strategies"].as_array().unwrap() {
+        let name = st["strategy"].as_str().unwrap();
+        assert_eq!(
+            cell["results"][name]["final_feature_error_mean"], st["final_feature_error_mean"],
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn spec_errors_exit_2_naming_the_file_the_key_and_the_line() {
+    let dir = tempdir().unwrap();
+    let atlas = dir.path().join("atlas.json");
+    for (text, needles) in [
+        (
+            "seeds = 2\ncolour = 1\n",
+            vec!["bad.toml", "line 2", "colour"],
+        ),
+        (
+            "[axes]\noptimizer = [\"adamw\"]\n",
+            vec!["bad.toml", "line 2", "optimizer"],
+        ),
+        (
+            "[axes]\nenv = []\n",
+            vec!["bad.toml", "line 2", "env", "empty"],
+        ),
+        (
+            "seeds = 2\n[axes]\nfeatures = [\"onehot\"]\nenv = [\"hanoi\"]\n",
+            vec!["features"],
+        ),
+        ("not toml = = 1\n", vec!["bad.toml", "line 1"]),
+    ] {
+        let spec = dir.path().join("bad.toml");
+        std::fs::write(&spec, text).unwrap();
+        let out = ilirl(&["sweep", s(&spec), "--summary", s(&atlas)]);
+        assert_eq!(out.status.code(), Some(2), "{text:?}: {}", stderr(&out));
+        for n in needles {
+            assert!(
+                stderr(&out).contains(n),
+                "{text:?}: expected {n:?} in {}",
+                stderr(&out)
+            );
+        }
+        assert!(!stderr(&out).contains("panicked"));
+        assert!(!atlas.exists(), "nothing is written on a bad spec");
+    }
+    let out = ilirl(&["sweep", "/nonexistent/spec.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("/nonexistent/spec.toml"));
+}
