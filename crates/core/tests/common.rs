@@ -4,39 +4,9 @@ use ilirl_core::mdp::{Mdp, MdpBuilder};
 use ndarray::Array3;
 use rand::Rng;
 
-/// A random MDP: some unavailable pairs, stochastic rows, random features and start.
-pub fn random_mdp(seed: u64, n: usize, a: usize, d: usize, gamma: f64) -> Mdp {
-    let mut rng = ilirl_core::seed::stream(seed, "test-mdp", 0);
-    let features = Array3::from_shape_fn((n, a, d), |_| rng.gen_range(-1.0..1.0));
-    let mut transitions = Vec::new();
-    for s in 0..n {
-        for b in 0..a {
-            // Action 0 is always available; others with probability 0.7.
-            if b > 0 && rng.r#gen::<f64>() < 0.3 {
-                continue;
-            }
-            let k = rng.gen_range(1..=3.min(n));
-            let mut w: Vec<f64> = (0..k).map(|_| rng.gen_range(0.1..1.0)).collect();
-            let total: f64 = w.iter().sum();
-            w.iter_mut().for_each(|x| *x /= total);
-            for p in w {
-                transitions.push((s, b, rng.gen_range(0..n), p));
-            }
-        }
-    }
-    let mut start: Vec<f64> = (0..n).map(|_| rng.gen_range(0.0..1.0)).collect();
-    let total: f64 = start.iter().sum();
-    start.iter_mut().for_each(|x| *x /= total);
-    MdpBuilder {
-        n_states: n,
-        n_actions: a,
-        gamma,
-        features,
-        transitions,
-        start,
-    }
-    .build()
-    .expect("valid random MDP")
+/// A random MDP (`ilirl_core::mdp::random`), valid by construction.
+pub fn random_mdp(seed: u64, n: usize, a: usize, d: usize, gamma: f64) -> ilirl_core::mdp::Mdp {
+    ilirl_core::mdp::random::random_mdp(seed, n, a, d, gamma).unwrap()
 }
 
 pub fn random_weights(seed: u64, d: usize) -> Vec<f64> {

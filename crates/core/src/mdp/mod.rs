@@ -6,6 +6,7 @@
 
 pub mod grid;
 pub mod hanoi;
+pub mod random;
 
 use ndarray::{Array2, Array3};
 

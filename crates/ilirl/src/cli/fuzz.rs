@@ -151,7 +151,8 @@ impl FuzzArgs {
                 bail!("a worker runs one reader");
             };
             let end = self.worker_end.unwrap_or(start.saturating_add(1));
-            return worker(reader, self.seed, start..end, self.replay.as_deref()).map(|()| ExitCode::SUCCESS);
+            return worker(reader, self.seed, start..end, self.replay.as_deref())
+                .map(|()| ExitCode::SUCCESS);
         }
         if let Some(i) = self.worker_dump {
             let [reader] = self.reader.readers()[..] else {
@@ -212,7 +213,12 @@ impl Inputs {
     }
 
     /// Input `i`: a seed drawn by weight, mutated; with the seed's name and the edits.
-    fn input(&self, reader: Reader, seed: u64, i: u64) -> (Vec<u8>, &'static str, Vec<&'static str>) {
+    fn input(
+        &self,
+        reader: Reader,
+        seed: u64,
+        i: u64,
+    ) -> (Vec<u8>, &'static str, Vec<&'static str>) {
         let mut rng = ilirl_core::seed::stream(seed, &format!("fuzz-{}", reader.name()), i);
         let mut pick = rng.gen_range(0..self.total_weight.max(1));
         let chosen = self
@@ -274,25 +280,54 @@ fn install_panic_hook() {
             .map(|s| (*s).to_string())
             .or_else(|| payload.downcast_ref::<String>().cloned())
             .unwrap_or_default();
-        let location = info
-            .location()
-            .map(|l| l.to_string())
-            .unwrap_or_default();
+        let location = info.location().map(|l| l.to_string()).unwrap_or_default();
         let backtrace = std::backtrace::Backtrace::force_capture().to_string();
-        let frames: Vec<&str> = backtrace
-            .lines()
-            .filter(|l| {
-                !["std::panicking", "core::panicking", "rust_begin_unwind", "std::backtrace", "ilirl::cli::fuzz::install_panic_hook", "std::sys::backtrace", "__rustc"]
-                    .iter()
-                    .any(|skip| l.contains(skip))
-            })
-            .take(40)
-            .collect();
-        let report = format!("panicked at {location}: {message}\nbacktrace:\n{}", frames.join("\n"));
+        let report = format!(
+            "panicked at {location}: {message}\nbacktrace (reader frames):\n{}",
+            reader_frames(&backtrace)
+        );
         if let Ok(mut last) = LAST_PANIC.lock() {
             *last = Some(report);
         }
     }));
+}
+
+/// The frames of a backtrace between the panic machinery and the fuzzer's own call, without
+/// the standard library's source lines.
+fn reader_frames(backtrace: &str) -> String {
+    let mut frames: Vec<Vec<&str>> = Vec::new();
+    for line in backtrace.lines() {
+        let is_header = line
+            .trim_start()
+            .split_once(": ")
+            .is_some_and(|(n, _)| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+        match frames.last_mut() {
+            Some(frame) if !is_header => frame.push(line),
+            _ => frames.push(vec![line]),
+        }
+    }
+    let machinery = |f: &Vec<&str>| {
+        f.iter().any(|l| {
+            ["panicking", "PanicHookInfo", "rust_begin_unwind", "backtrace", "cli/fuzz.rs"]
+                .iter()
+                .any(|m| l.contains(m))
+        })
+    };
+    let start = frames.iter().position(|f| !machinery(f)).unwrap_or(0);
+    let kept: Vec<String> = frames
+        .iter()
+        .skip(start)
+        .take_while(|f| !f.iter().any(|l| l.contains("cli/fuzz.rs")))
+        .take(30)
+        .map(|f| {
+            f.iter()
+                .filter(|l| !l.contains("/rustc/"))
+                .copied()
+                .collect::<Vec<_>>()
+                .join("\n")
+        })
+        .collect();
+    kept.join("\n")
 }
 
 /// One line of the worker's report.
@@ -304,7 +339,9 @@ fn report(line: std::fmt::Arguments) -> anyhow::Result<()> {
 }
 
 fn escape(s: &str) -> String {
-    s.replace('\\', "\\\\").replace('\n', "\\n").replace('\r', "\\r")
+    s.replace('\\', "\\\\")
+        .replace('\n', "\\n")
+        .replace('\r', "\\r")
 }
 
 fn unescape(s: &str) -> String {
@@ -358,7 +395,12 @@ fn contained_panic(message: &str) -> bool {
 
 /// `ilirl fuzz --worker-start A --worker-end B`: build and check the seeds, then run inputs
 /// A..B (or the `--replay` file once), one report line each.
-fn worker(reader: Reader, seed: u64, range: std::ops::Range<u64>, replay: Option<&Path>) -> anyhow::Result<()> {
+fn worker(
+    reader: Reader,
+    seed: u64,
+    range: std::ops::Range<u64>,
+    replay: Option<&Path>,
+) -> anyhow::Result<()> {
     install_panic_hook();
     let scratch = Scratch::new(reader)?;
     let target = target::Target::new(reader, scratch.0.join("input"));
@@ -368,14 +410,20 @@ fn worker(reader: Reader, seed: u64, range: std::ops::Range<u64>, replay: Option
             let inputs = Inputs::new(reader, &scratch.0)?;
             for s in &inputs.seeds {
                 if let Err(e) = target.run(&s.bytes) {
-                    bail!("the {} seed {:?} is not accepted: {e}", reader.name(), s.name);
+                    bail!(
+                        "the {} seed {:?} is not accepted: {e}",
+                        reader.name(),
+                        s.name
+                    );
                 }
             }
             Some(inputs)
         }
     };
     let replayed = match replay {
-        Some(path) => Some(std::fs::read(path).with_context(|| format!("reading {}", path.display()))?),
+        Some(path) => {
+            Some(std::fs::read(path).with_context(|| format!("reading {}", path.display()))?)
+        }
         None => None,
     };
     report(format_args!("ready"))?;
@@ -435,7 +483,12 @@ fn dump(reader: Reader, seed: u64, i: u64) -> anyhow::Result<()> {
     let scratch = Scratch::new(reader)?;
     let inputs = Inputs::new(reader, &scratch.0)?;
     let (bytes, from, edits) = inputs.input(reader, seed, i);
-    report(format_args!("d {} {} {}", edits.join(","), base64(&bytes), escape(from)))
+    report(format_args!(
+        "d {} {} {}",
+        edits.join(","),
+        base64(&bytes),
+        escape(from)
+    ))
 }
 
 // ------------------------------------------------------------------------------------------
@@ -479,7 +532,12 @@ enum Event {
     Closed,
 }
 
-fn spawn_worker(config: &FuzzConfig, reader: Reader, start: u64, end: u64) -> anyhow::Result<(Child, mpsc::Receiver<Event>)> {
+fn spawn_worker(
+    config: &FuzzConfig,
+    reader: Reader,
+    start: u64,
+    end: u64,
+) -> anyhow::Result<(Child, mpsc::Receiver<Event>)> {
     let exe = std::env::current_exe().context("finding this executable to start a worker")?;
     let mut cmd = std::process::Command::new(exe);
     cmd.args(["fuzz", "--reader", reader.name(), "--seed"])
@@ -497,7 +555,10 @@ fn spawn_worker(config: &FuzzConfig, reader: Reader, start: u64, end: u64) -> an
         .stderr(Stdio::inherit())
         .spawn()
         .context("starting a fuzz worker")?;
-    let stdout = child.stdout.take().context("the worker's standard output")?;
+    let stdout = child
+        .stdout
+        .take()
+        .context("the worker's standard output")?;
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
         for line in BufReader::new(stdout).lines() {
@@ -558,7 +619,10 @@ fn run_reader(config: &FuzzConfig, reader: Reader) -> anyhow::Result<ReaderStats
                     let _ = child.kill();
                     let _ = child.wait();
                     let Some(i) = current.filter(|_| ready) else {
-                        bail!("the {} worker did not finish building its seeds in {STARTUP_SECS} s", reader.name());
+                        bail!(
+                            "the {} worker did not finish building its seeds in {STARTUP_SECS} s",
+                            reader.name()
+                        );
                     };
                     stats.crashes.push(Crash {
                         reader,
@@ -581,7 +645,10 @@ fn run_reader(config: &FuzzConfig, reader: Reader) -> anyhow::Result<ReaderStats
                         break;
                     }
                     let Some(i) = current else {
-                        bail!("the {} fuzz worker stopped before running an input ({status})", reader.name());
+                        bail!(
+                            "the {} fuzz worker stopped before running an input ({status})",
+                            reader.name()
+                        );
                     };
                     stats.crashes.push(Crash {
                         reader,
@@ -683,7 +750,9 @@ fn supervise(config: &FuzzConfig) -> anyhow::Result<ExitCode> {
         }
         all.push((reader, stats));
     }
-    outln!("| reader | executions | accepted | distinct errors | error shapes | contained panics | crashes | time (s) | in reader (s) | slowest input (ms) | peak memory (MiB) |")?;
+    outln!(
+        "| reader | executions | accepted | distinct errors | error shapes | contained panics | crashes | time (s) | in reader (s) | slowest input (ms) | peak memory (MiB) |"
+    )?;
     outln!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")?;
     let mut crashed = false;
     for (reader, s) in &all {
@@ -708,7 +777,11 @@ fn supervise(config: &FuzzConfig) -> anyhow::Result<ExitCode> {
         for (reader, s) in &all {
             let mut shapes: Vec<&(u64, String)> = s.shapes.values().collect();
             shapes.sort_by(|a, b| b.0.cmp(&a.0));
-            outln!("\n{}: the {} most frequent errors", reader.name(), config.show_errors.min(shapes.len()))?;
+            outln!(
+                "\n{}: the {} most frequent errors",
+                reader.name(),
+                config.show_errors.min(shapes.len())
+            )?;
             for (count, example) in shapes.into_iter().take(config.show_errors) {
                 let one_line = example.replace('\n', " ");
                 let short: String = one_line.chars().take(200).collect();
@@ -728,13 +801,19 @@ fn describe(config: &FuzzConfig, crash: &Crash) -> anyhow::Result<()> {
     let reader = crash.reader.name();
     let what = match &crash.kind {
         CrashKind::Panic(_) => "panic".to_string(),
-        CrashKind::Hang => format!("hang (no answer in {:.1} s)", config.max_per_input.as_secs_f64()),
+        CrashKind::Hang => format!(
+            "hang (no answer in {:.1} s)",
+            config.max_per_input.as_secs_f64()
+        ),
         CrashKind::Abort(status) => format!("abort (the worker died: {status})"),
     };
-    outln!("CRASH {what}: reader {reader}, {}", match crash.iteration {
-        Some(i) => format!("seed {}, iteration {i}", config.seed),
-        None => "the --replay file".to_string(),
-    })?;
+    outln!(
+        "CRASH {what}: reader {reader}, {}",
+        match crash.iteration {
+            Some(i) => format!("seed {}, iteration {i}", config.seed),
+            None => "the --replay file".to_string(),
+        }
+    )?;
     if let CrashKind::Panic(text) = &crash.kind {
         for line in text.lines() {
             outln!("    {line}")?;
@@ -743,12 +822,20 @@ fn describe(config: &FuzzConfig, crash: &Crash) -> anyhow::Result<()> {
     let Some(i) = crash.iteration else {
         return Ok(());
     };
-    outln!("  reproduce: ilirl fuzz --reader {reader} --seed {} --iteration {i}", config.seed)?;
+    outln!(
+        "  reproduce: ilirl fuzz --reader {reader} --seed {} --iteration {i}",
+        config.seed
+    )?;
     let (from, edits, bytes) = dumped_input(crash.reader, config.seed, i)?;
-    outln!("  input: {} bytes, seed {from:?}, edits {edits}", bytes.len())?;
+    outln!(
+        "  input: {} bytes, seed {from:?}, edits {edits}",
+        bytes.len()
+    )?;
     let dir = match &config.crashes {
         Some(dir) => Some(dir.clone()),
-        None if bytes.len() > MAX_PRINTED_BYTES => Some(std::env::temp_dir().join("ilirl-fuzz-crashes")),
+        None if bytes.len() > MAX_PRINTED_BYTES => {
+            Some(std::env::temp_dir().join("ilirl-fuzz-crashes"))
+        }
         None => None,
     };
     match dir {
@@ -756,7 +843,11 @@ fn describe(config: &FuzzConfig, crash: &Crash) -> anyhow::Result<()> {
             std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
             let path = dir.join(format!("{reader}-seed{}-iter{i}.bin", config.seed));
             std::fs::write(&path, &bytes).with_context(|| format!("writing {}", path.display()))?;
-            outln!("  written to {} (replay: ilirl fuzz --reader {reader} --replay {})", path.display(), path.display())?;
+            outln!(
+                "  written to {} (replay: ilirl fuzz --reader {reader} --replay {})",
+                path.display(),
+                path.display()
+            )?;
         }
         None => outln!("  base64: {}", base64(&bytes))?,
     }
@@ -785,7 +876,11 @@ fn dumped_input(reader: Reader, seed: u64, i: u64) -> anyhow::Result<(String, St
             return Ok((from, edits, bytes));
         }
     }
-    bail!("the worker did not dump input {i} of {} ({})", reader.name(), out.status)
+    bail!(
+        "the worker did not dump input {i} of {} ({})",
+        reader.name(),
+        out.status
+    )
 }
 
 const BASE64: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
