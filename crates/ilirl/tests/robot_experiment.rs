@@ -109,19 +109,21 @@ fn small_robot_run_is_reproducible_and_consistent() {
     assert_eq!(c[0].reached_goal, 4);
 }
 
-fn write(path: &std::path::Path, names: &[&str], samples: Vec<JointSample>) {
-    let end = samples.last().map_or(0, |s| s.stamp_ns);
-    let episodes = vec![mcap_ros2::Episode {
+/// Two demonstrations, the samples' halves.
+fn write(path: &std::path::Path, names: &[&str], mut samples: Vec<JointSample>) {
+    let second = samples.split_off(samples.len() / 2);
+    let episode = |id, joints: Vec<JointSample>| mcap_ros2::Episode {
         meta: EpisodeMeta {
-            id: 0,
+            id,
             kind: EpisodeKind::Demonstration,
             ball_in_cup: true,
-            start_ns: 0,
-            end_ns: end,
+            start_ns: joints.first().map_or(0, |s| s.stamp_ns),
+            end_ns: joints.last().map_or(0, |s| s.stamp_ns),
         },
-        joints: samples,
+        joints,
         ball: Vec::new(),
-    }];
+    };
+    let episodes = vec![episode(0, samples), episode(1, second)];
     let info = RecordingInfo {
         joint_names: names,
         frame_id: "panda_link0",
@@ -183,7 +185,11 @@ fn bad_recordings_are_clear_errors() {
     let few: Vec<JointSample> = (0..60)
         .map(|i| JointSample {
             stamp_ns: i * 1_000_000,
-            position: vec![0.01 * (i % 5) as f64 - 1.0; 7],
+            position: PANDA_JOINTS
+                .iter()
+                .enumerate()
+                .map(|(j, _)| ilirl_robot::Q_TYPICAL[j] + 0.01 * (i % 5) as f64)
+                .collect(),
             velocity: Vec::new(),
             effort: Vec::new(),
         })

@@ -39,19 +39,23 @@ pub const MAX_RUNS: u64 = 10_000_000;
 const STARTUP_SECS: u64 = 600;
 /// A reader stops after this many hangs or aborts (each needs a new worker).
 const MAX_DEAD_WORKERS: usize = 20;
-/// Crashes described in full per reader; the rest are counted.
+/// Crash sites described in full per reader; the rest are counted.
 const SHOWN_CRASHES: usize = 10;
 /// Inputs up to this size are printed in base64 when there is no `--crashes` directory.
 const MAX_PRINTED_BYTES: usize = 64 << 10;
 /// Marks the worker's report lines on its standard output.
 const TAG: char = '\u{1f}';
 
-/// Fuzz the file readers with mutated valid inputs: bit flips, interesting bytes and words,
-/// truncation, chunk deletion and duplication, splicing, and format-aware edits (numbers
-/// replaced by NaN or 1e308 and fields deleted in JSON and URDF, message and record edits with
-/// the checksums repaired in `.rrd` and MCAP). A panic, a hang or an abort is a crash: it is
-/// printed with the reader, the iteration and the input, and the command exits 1. At the end
-/// a table gives, per reader, the executions, the distinct error messages and the time.
+/// Fuzz the file readers (MDP JSON, .rrd, MCAP, URDF) with mutated valid inputs; exit 1 on a
+/// panic, hang or abort.
+///
+/// The seeds are written in-process by our own writers. The edits: bit flips, interesting
+/// bytes and words, truncation, chunk deletion and duplication, splicing, and format-aware
+/// ones (numbers replaced by NaN or 1e308 and fields deleted in JSON and URDF; message and
+/// record edits, Arrow data past LZ4, with the checksums repaired in `.rrd` and MCAP). Input I
+/// depends only on --seed, the reader and I. A crash is printed with the reader, the iteration,
+/// the command that reproduces it and the input (base64, or a file under --crashes). At the
+/// end a table gives, per reader, the executions, the distinct error messages and the time.
 ///
 /// Example: ilirl fuzz --reader all --runs 20000 --crashes fuzz-crashes
 #[derive(Debug, Args)]
@@ -246,12 +250,13 @@ impl Inputs {
 struct Scratch(PathBuf);
 
 impl Scratch {
+    /// The scratch directory of process `pid` fuzzing `reader`.
+    fn path(reader: Reader, pid: u32) -> PathBuf {
+        std::env::temp_dir().join(format!("ilirl-fuzz-{}-{pid}", reader.name()))
+    }
+
     fn new(reader: Reader) -> anyhow::Result<Scratch> {
-        let dir = std::env::temp_dir().join(format!(
-            "ilirl-fuzz-{}-{}",
-            reader.name(),
-            std::process::id()
-        ));
+        let dir = Scratch::path(reader, std::process::id());
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         Ok(Scratch(dir))
     }
@@ -308,9 +313,15 @@ fn reader_frames(backtrace: &str) -> String {
     }
     let machinery = |f: &Vec<&str>| {
         f.iter().any(|l| {
-            ["panicking", "PanicHookInfo", "rust_begin_unwind", "backtrace", "cli/fuzz.rs"]
-                .iter()
-                .any(|m| l.contains(m))
+            [
+                "panicking",
+                "PanicHookInfo",
+                "rust_begin_unwind",
+                "backtrace",
+                "cli/fuzz.rs",
+            ]
+            .iter()
+            .any(|m| l.contains(m))
         })
     };
     let start = frames.iter().position(|f| !machinery(f)).unwrap_or(0);
@@ -510,6 +521,24 @@ struct Crash {
     kind: CrashKind,
 }
 
+impl Crash {
+    /// Where it crashed: the panic's first line with digits collapsed, or the kind.
+    fn site(&self) -> String {
+        match &self.kind {
+            CrashKind::Panic(text) => {
+                let first = text.lines().next().unwrap_or_default();
+                // The location's line and column stay; the message's numbers go.
+                match first.split_once(": ") {
+                    Some((location, message)) => format!("{location}: {}", shape(message)),
+                    None => shape(first),
+                }
+            }
+            CrashKind::Hang => "hang".into(),
+            CrashKind::Abort(status) => format!("abort {status}"),
+        }
+    }
+}
+
 /// What one reader's run found.
 #[derive(Debug, Default)]
 struct ReaderStats {
@@ -519,6 +548,8 @@ struct ReaderStats {
     /// Shape hash -> (count, an example message).
     shapes: BTreeMap<u64, (u64, String)>,
     contained_panics: u64,
+    /// Shapes of the rejections that were panics the reader contained.
+    contained_shapes: std::collections::BTreeSet<u64>,
     crashes: Vec<Crash>,
     exec_secs: f64,
     wall_secs: f64,
@@ -607,10 +638,11 @@ fn run_reader(config: &FuzzConfig, reader: Reader) -> anyhow::Result<ReaderStats
         let mut current: Option<u64> = None;
         let mut done = false;
         loop {
-            let wait = if ready {
-                config.max_per_input
-            } else {
-                Duration::from_secs(STARTUP_SECS)
+            // Inputs get --max-secs-per-input; building the seeds and the next input are
+            // ours, and get the startup allowance.
+            let wait = match current {
+                Some(_) => config.max_per_input,
+                None => Duration::from_secs(STARTUP_SECS),
             };
             let event = match rx.recv_timeout(wait) {
                 Ok(e) => e,
@@ -618,9 +650,11 @@ fn run_reader(config: &FuzzConfig, reader: Reader) -> anyhow::Result<ReaderStats
                 Err(mpsc::RecvTimeoutError::Timeout) => {
                     let _ = child.kill();
                     let _ = child.wait();
-                    let Some(i) = current.filter(|_| ready) else {
+                    let _ = std::fs::remove_dir_all(Scratch::path(reader, child.id()));
+                    let Some(i) = current else {
+                        let what = if ready { "an input" } else { "its seeds" };
                         bail!(
-                            "the {} worker did not finish building its seeds in {STARTUP_SECS} s",
+                            "the {} fuzz worker did not build {what} in {STARTUP_SECS} s",
                             reader.name()
                         );
                     };
@@ -640,6 +674,7 @@ fn run_reader(config: &FuzzConfig, reader: Reader) -> anyhow::Result<ReaderStats
                 Event::Line(l) => l,
                 Event::Closed => {
                     let status = child.wait().context("waiting for a fuzz worker")?;
+                    let _ = std::fs::remove_dir_all(Scratch::path(reader, child.id()));
                     if done && status.success() {
                         next = end;
                         break;
@@ -685,6 +720,7 @@ fn run_reader(config: &FuzzConfig, reader: Reader) -> anyhow::Result<ReaderStats
                             stats.shapes.entry(num(&f, 3)).or_default().0 += 1;
                             if f.get(4) == Some(&"1") {
                                 stats.contained_panics += 1;
+                                stats.contained_shapes.insert(num(&f, 3));
                             }
                         }
                         _ => {
@@ -736,15 +772,36 @@ fn supervise(config: &FuzzConfig) -> anyhow::Result<ExitCode> {
         };
         eprintln!("fuzz {}: {what}, seed {}", reader.name(), config.seed);
         let stats = run_reader(config, reader)?;
-        for (n, crash) in stats.crashes.iter().enumerate() {
-            if n < SHOWN_CRASHES {
-                describe(config, crash)?;
+        // One full description per crash site (panic location and message, digits collapsed;
+        // or hang; or abort), the other inputs that crashed there listed by iteration.
+        let mut sites: Vec<(String, Vec<&Crash>)> = Vec::new();
+        for crash in &stats.crashes {
+            let site = crash.site();
+            match sites.iter_mut().find(|(s, _)| *s == site) {
+                Some((_, crashes)) => crashes.push(crash),
+                None => sites.push((site, vec![crash])),
             }
         }
-        if stats.crashes.len() > SHOWN_CRASHES {
+        for (n, (_, crashes)) in sites.iter().enumerate() {
+            let Some(first) = crashes.first() else {
+                continue;
+            };
+            if n < SHOWN_CRASHES {
+                describe(config, first)?;
+            }
+            if crashes.len() > 1 {
+                let others: Vec<String> = crashes
+                    .iter()
+                    .skip(1)
+                    .map(|c| c.iteration.map_or("replay".into(), |i| i.to_string()))
+                    .collect();
+                outln!("  the same crash at iterations {}", others.join(", "))?;
+            }
+        }
+        if sites.len() > SHOWN_CRASHES {
             outln!(
-                "... and {} more crashes of {}",
-                stats.crashes.len() - SHOWN_CRASHES,
+                "... and {} more crash sites of {}",
+                sites.len() - SHOWN_CRASHES,
                 reader.name()
             )?;
         }
@@ -776,7 +833,7 @@ fn supervise(config: &FuzzConfig) -> anyhow::Result<ExitCode> {
     if config.show_errors > 0 {
         for (reader, s) in &all {
             let mut shapes: Vec<&(u64, String)> = s.shapes.values().collect();
-            shapes.sort_by(|a, b| b.0.cmp(&a.0));
+            shapes.sort_by_key(|s| std::cmp::Reverse(s.0));
             outln!(
                 "\n{}: the {} most frequent errors",
                 reader.name(),
@@ -786,6 +843,18 @@ fn supervise(config: &FuzzConfig) -> anyhow::Result<ExitCode> {
                 let one_line = example.replace('\n', " ");
                 let short: String = one_line.chars().take(200).collect();
                 outln!("{count:>7}  {short}")?;
+            }
+            if !s.contained_shapes.is_empty() {
+                outln!(
+                    "{}: panics the reader contained (rejected with an error)",
+                    reader.name()
+                )?;
+                for hash in &s.contained_shapes {
+                    if let Some((count, example)) = s.shapes.get(hash) {
+                        let short: String = example.replace('\n', " ").chars().take(300).collect();
+                        outln!("{count:>7}  {short}")?;
+                    }
+                }
             }
         }
     }
@@ -802,7 +871,7 @@ fn describe(config: &FuzzConfig, crash: &Crash) -> anyhow::Result<()> {
     let what = match &crash.kind {
         CrashKind::Panic(_) => "panic".to_string(),
         CrashKind::Hang => format!(
-            "hang (no answer in {:.1} s)",
+            "hang (no answer in {} s)",
             config.max_per_input.as_secs_f64()
         ),
         CrashKind::Abort(status) => format!("abort (the worker died: {status})"),

@@ -7,12 +7,14 @@ use clap::Args;
 
 use super::{Pool, parse_learner_start, progress};
 use crate::experiment::shard::{Fingerprint, Part, RobotPart, Shard};
-use crate::robot_experiment::pipeline::{self, RobotParams, RobotRun};
+use crate::robot_experiment::pipeline::{self, RecordingRead, RobotParams, RobotRun};
 use crate::robot_experiment::rerun_log::{self, RunRecording};
 use crate::robot_experiment::rollouts::{self, RolloutCounts, Rollouts};
 use crate::robot_experiment::summary::RobotSummary;
 use ilirl_core::teach::LearnerStart;
 use ilirl_io::atomic;
+use ilirl_io::mcap_ros2::ReadOptions;
+use ilirl_robot::discretise::GoalChoice;
 use ilirl_sim::rollout::RolloutParams;
 
 /// The robot experiment (Appendix C): simulate the demonstrations and free recordings (or read
@@ -21,9 +23,15 @@ use ilirl_sim::rollout::RolloutParams;
 /// the baselines on the demonstrations over many learner initialisations.
 ///
 /// Example: ilirl robot --seed 0 --out recordings/panda.rrd --summary robot.json
+///
+/// Your own recordings, one bag per demonstration: ilirl robot --demos bags/demo_*.mcap
+/// --explore bags/explore/ (files, rosbag2 directories, or directories of those); one long
+/// bag: ilirl robot --recordings session.mcap --segments segments.csv
 #[derive(Debug, Args)]
 pub struct RobotArgs {
-    /// A ROS 2 MCAP recording to learn from; without it the demonstrations are simulated first.
+    /// A ROS 2 MCAP recording to learn from (its ilirl episode metadata, or else one
+    /// demonstration); without it (and without recording files for --demos or --explore) the
+    /// demonstrations are simulated first.
     #[arg(long)]
     recordings: Option<PathBuf>,
     /// Where simulated recordings are written.
@@ -35,9 +43,15 @@ pub struct RobotArgs {
     /// Learner initialisations per strategy, >= 1 (bounded by the 8 GiB results limit).
     #[arg(long, default_value_t = 200)]
     seeds: usize,
-    /// Demonstrations to simulate, 1 to 10000.
-    #[arg(long, default_value_t = 33)]
-    demos: usize,
+    /// Demonstrations to simulate, 1 to 10000; or recordings of demonstrations: MCAP files
+    /// (one demonstration each, unless they carry ilirl episode metadata), rosbag2 directories
+    /// (metadata.yaml beside .mcap files: one demonstration), or directories of those.
+    #[arg(long, num_args = 1.., default_value = "33", value_name = "N|FILE|DIR")]
+    demos: Vec<String>,
+    /// Recordings of explorations (free movement), as for --demos: each file or rosbag2
+    /// directory one exploration.
+    #[arg(long, num_args = 1.., value_name = "FILE|DIR")]
+    explore: Vec<PathBuf>,
     /// GMM components (MDP states), 1 to 1000.
     #[arg(long, default_value_t = 40)]
     components: usize,
@@ -53,6 +67,37 @@ pub struct RobotArgs {
     /// Write the Rerun recording here (not for a shard: the unsharded run writes it).
     #[arg(long, default_value = "recordings/panda.rrd")]
     out: PathBuf,
+    /// Cut the one long --recordings bag into episodes: CSV `kind,start_ns,end_ns` (or
+    /// `kind,start_s,end_s`), one row per episode, kind `demo` or `explore`; or JSON, an array
+    /// of objects with those keys. Stamps are the header stamps (Unix time).
+    #[arg(long, value_name = "FILE.csv|json")]
+    segments: Option<PathBuf>,
+    /// The JointState topic of the recordings (default: /joint_states, else the only JointState
+    /// topic naming every arm joint).
+    #[arg(long)]
+    topic: Option<String>,
+    /// The recording's names of the arm's 7 joints, in arm order (panda_joint1..7), comma
+    /// separated, e.g. --joints fr3_joint1,fr3_joint2,...,fr3_joint7.
+    #[arg(long, value_delimiter = ',', conflicts_with = "joints_prefix")]
+    joints: Option<Vec<String>>,
+    /// The recording names the arm's joints P1..P7, e.g. --joints-prefix fr3_joint.
+    #[arg(long)]
+    joints_prefix: Option<String>,
+    /// Merge JointState messages naming subsets of the joints when all 7 arm joints were seen
+    /// within this many milliseconds.
+    #[arg(long, default_value_t = 5.0)]
+    merge_tolerance_ms: f64,
+    /// Clamp joint positions outside the URDF limits into them (and say how many) instead of
+    /// refusing the recording.
+    #[arg(long)]
+    clamp_to_limits: bool,
+    /// The goal state: `last` (the demonstrations' most common last state), `state:N` (GMM
+    /// component N) or `q:a,b,c,d,e,f,g` (the state of this joint configuration, rad).
+    #[arg(long, default_value = "last", value_parser = parse_goal)]
+    goal: GoalChoice,
+    /// Fit the GMM to every N-th sample (default: a stride giving about 8000 samples).
+    #[arg(long)]
+    subsample: Option<usize>,
     /// Train only shard K of N of the seeds (see `ilirl paper --help`); the recordings, the
     /// GMM and the MDP are the same in every shard, the shard holding seed index 0 also rolls
     /// out seed 0's learners. --summary then writes a part for `ilirl merge`; no recording.
@@ -73,6 +118,7 @@ impl RobotArgs {
     }
 
     pub fn run(self) -> anyhow::Result<()> {
+        self.check_flags()?;
         let params = self.params();
         let experiment = params.check()?;
         let pool = Pool::new(self.threads)?;
@@ -167,15 +213,87 @@ impl RobotArgs {
             seed: self.seed,
             seeds: self.seeds,
             demo: ilirl_sim::demo::DemoParams {
-                demos: self.demos,
+                demos: self.simulated_demos().unwrap_or(33),
                 ..Default::default()
             },
+            demo_files: match self.simulated_demos() {
+                Some(_) => Vec::new(),
+                None => self.demos.iter().map(PathBuf::from).collect(),
+            },
+            explore_files: self.explore.clone(),
+            segments: self.segments.clone(),
             components: self.components,
             learner_start: self.learner_start,
             shard: self.shard,
+            read: RecordingRead {
+                options: ReadOptions {
+                    topic: self.topic.clone(),
+                    merge_tolerance_ns: (self.merge_tolerance_ms * 1e6).round() as u64,
+                },
+                joints: match (&self.joints, &self.joints_prefix) {
+                    (Some(names), _) => Some(names.clone()),
+                    (None, Some(p)) => Some((1..=7).map(|i| format!("{p}{i}")).collect()),
+                    (None, None) => None,
+                },
+                clamp_to_limits: self.clamp_to_limits,
+            },
+            goal: self.goal,
+            subsample: self.subsample,
             ..RobotParams::default()
         }
     }
+
+    /// `--demos N`: the number of demonstrations to simulate (`None`: --demos names files).
+    fn simulated_demos(&self) -> Option<usize> {
+        match self.demos.as_slice() {
+            [one] => one.parse().ok(),
+            _ => None,
+        }
+    }
+
+    /// Checks of the reading flags that the pipeline's settings cannot express.
+    fn check_flags(&self) -> anyhow::Result<()> {
+        if !(self.merge_tolerance_ms >= 0.0 && self.merge_tolerance_ms <= 1e6) {
+            anyhow::bail!(
+                "--merge-tolerance-ms must be between 0 and 1e6, got {}",
+                self.merge_tolerance_ms
+            );
+        }
+        Ok(())
+    }
+}
+
+/// `last`, `state:N` or `q:a,b,c,d,e,f,g` (7 finite joint positions, rad).
+fn parse_goal(text: &str) -> Result<GoalChoice, String> {
+    if text == "last" {
+        return Ok(GoalChoice::Last);
+    }
+    if let Some(n) = text.strip_prefix("state:") {
+        return n
+            .parse()
+            .map(GoalChoice::State)
+            .map_err(|_| format!("`state:{n}`: N must be a state index (0, 1, ...)"));
+    }
+    if let Some(q) = text.strip_prefix("q:") {
+        let values: Vec<f64> = q
+            .split(',')
+            .map(|v| v.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("`q:{q}`: {e}"))?;
+        let q: [f64; 7] = values.as_slice().try_into().map_err(|_| {
+            format!(
+                "`q:{q}`: give the 7 arm joint positions (rad), got {}",
+                values.len()
+            )
+        })?;
+        if q.iter().any(|v| !v.is_finite()) {
+            return Err(format!("`q:{q:?}`: joint positions must be finite"));
+        }
+        return Ok(GoalChoice::Joints(q));
+    }
+    Err(format!(
+        "`{text}`: expected `last`, `state:N` or `q:a,b,c,d,e,f,g` (7 joint positions, rad)"
+    ))
 }
 
 /// The simulated demonstrator's outcomes (when it ran), the GMM, the MDP and the experiment's

@@ -117,7 +117,7 @@ fn bad_numbers_get_errors_naming_link_field_and_value() {
       <origin xyz="0 0 0.005" rpy="0 0 0"/>
       <geometry><cylinder radius="-0.0315" length="0.01"/></geometry>"#,
             ),
-            r#"<link name="panda_link8"> <collision name="tool_plate"> <cylinder radius="-0.0315">: must be finite and > 0"#,
+            r#"<link name="panda_link8"> <collision name="tool_plate"> <cylinder radius="-0.0315">: must be finite, > 0 and at most 100"#,
         ),
         (
             mutated(

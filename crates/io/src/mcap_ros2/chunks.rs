@@ -75,6 +75,28 @@ pub enum ChunkProblem {
         /// What the data holds.
         got: u64,
     },
+    /// A record inside the chunk runs past the chunk's end (mcap 0.25 then subtracts with
+    /// overflow: found by `ilirl fuzz`).
+    #[error(
+        "its record at byte {at} of the chunk declares {len} bytes, only {remaining} remain \
+         in the chunk"
+    )]
+    RecordOverrun {
+        /// Offset of the record in the chunk's (uncompressed) records.
+        at: usize,
+        /// The record's declared length.
+        len: u64,
+        /// Bytes left in the chunk after the record's header.
+        remaining: usize,
+    },
+    /// A stored chunk whose records are not as long as it declares.
+    #[error("it stores {got} bytes of records, the chunk declares {declared}")]
+    StoredSize {
+        /// The chunk's `uncompressed_size`.
+        declared: u64,
+        /// The stored records' length.
+        got: u64,
+    },
     /// The decompressed data does not match the chunk's CRC.
     #[error("its decompressed data has CRC {calculated:#010x}, the chunk says {saved:#010x}")]
     Crc {
@@ -171,8 +193,14 @@ fn check_chunk(chunk: &Chunk, limit: u64) -> Result<(), ChunkProblem> {
         });
     }
     if chunk.compression.is_empty() {
-        // Stored records: the reader walks them by their own lengths and checks the CRC.
-        return Ok(());
+        // Stored records: as long as declared, and every record inside them.
+        if chunk.records.len() as u64 != chunk.uncompressed_size {
+            return Err(ChunkProblem::StoredSize {
+                declared: chunk.uncompressed_size,
+                got: chunk.records.len() as u64,
+            });
+        }
+        return check_records(chunk.records);
     }
     let declared =
         usize::try_from(chunk.uncompressed_size).map_err(|_| ChunkProblem::TooLarge {
@@ -201,6 +229,29 @@ fn check_chunk(chunk: &Chunk, limit: u64) -> Result<(), ChunkProblem> {
                 saved: chunk.uncompressed_crc,
                 calculated,
             });
+        }
+    }
+    check_records(&data)
+}
+
+/// Every record in a chunk's records (opcode, u64 length, body) lies inside them.
+fn check_records(records: &[u8]) -> Result<(), ChunkProblem> {
+    let mut at = 0usize;
+    while at < records.len() {
+        let Some(header) = records.get(at..at + 9) else {
+            return Err(ChunkProblem::RecordOverrun {
+                at,
+                len: 9,
+                remaining: records.len() - at,
+            });
+        };
+        let mut len_bytes = [0u8; 8];
+        len_bytes.copy_from_slice(&header[1..9]);
+        let len = u64::from_le_bytes(len_bytes);
+        let remaining = records.len() - at - 9;
+        match usize::try_from(len) {
+            Ok(n) if n <= remaining => at += 9 + n,
+            _ => return Err(ChunkProblem::RecordOverrun { at, len, remaining }),
         }
     }
     Ok(())

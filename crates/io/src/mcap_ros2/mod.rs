@@ -4,8 +4,9 @@
 //! and `/ball_pose` (`geometry_msgs/msg/PoseStamped`), both CDR-encoded (XCDR1, through serde
 //! structs and the `re_cdr` codec), plus `ilirl.*` metadata records describing the episodes.
 //! Writing is deterministic: the same input gives byte-identical files. Reading also accepts a
-//! user's own ROS 2 recording: any topic carrying `sensor_msgs/msg/JointState` in CDR, joints
-//! matched by name.
+//! user's own ROS 2 recording: any topic carrying `sensor_msgs/msg/JointState` in CDR (chosen
+//! by name or by the joints it carries, [`ReadOptions`]), joints matched by name, messages
+//! carrying subsets of the joints merged by stamp.
 //!
 //! Uses only the `mcap`, `re_cdr` and `crc32fast` crates (and `zstd` and `lz4`, the ones `mcap`
 //! decompresses with) and `crate::atomic`; must not import the core, models or pipelines.
@@ -24,7 +25,7 @@ mod write;
 
 pub use chunks::{CHUNK_LIMIT_BYTES, ChunkProblem, TOTAL_LIMIT_BYTES, TOTAL_PER_FILE_BYTE};
 pub use msgs::{joint_state_schema, offered_qos_profiles, pose_stamped_schema};
-pub use read::{decode, read_file};
+pub use read::{decode, decode_with, read_file, read_file_with};
 pub use write::{encode, write_file};
 
 /// Largest |position| read as a joint position (rad or m): 16 turns of a revolute joint, far
@@ -152,15 +153,45 @@ pub struct RecordingInfo<'a> {
     pub generator: &'a str,
 }
 
+/// Default of [`ReadOptions::merge_tolerance_ns`]: 5 ms, half a period of a 100 Hz driver.
+pub const MERGE_TOLERANCE_NS: u64 = 5_000_000;
+
+/// How to read a user's recording.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// The joint-state topic; `None` chooses it (see [`decode_with`]).
+    pub topic: Option<String>,
+    /// Messages naming subsets of the joints are merged into one sample when every joint was
+    /// seen within this span (nanoseconds); default [`MERGE_TOLERANCE_NS`].
+    pub merge_tolerance_ns: u64,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        Self {
+            topic: None,
+            merge_tolerance_ns: MERGE_TOLERANCE_NS,
+        }
+    }
+}
+
 /// A decoded joint recording.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointRecording {
     /// The requested joint names, in the order of every sample's vectors.
     pub joint_names: Vec<String>,
+    /// The joint-state topic read.
+    pub topic: String,
     /// Joint samples sorted by MCAP log time, vectors reordered to `joint_names`.
     pub samples: Vec<JointSample>,
+    /// For each sample, the index (on its topic, in log-time order from 0) of the message that
+    /// completed it.
+    pub message_index: Vec<usize>,
     /// Episodes sorted by id.
     pub episodes: Vec<EpisodeMeta>,
+    /// Whether `episodes` came from `ilirl.episode.*` metadata (otherwise it is the one
+    /// episode spanning the recording).
+    pub episodes_from_metadata: bool,
     /// Ball poses from `/ball_pose` sorted by log time; empty when the topic is absent.
     pub ball: Vec<PoseSample>,
 }
@@ -207,6 +238,31 @@ pub enum McapError {
     NoJointStateChannel {
         /// Every channel found, as `topic (schema, encoding)`.
         channels: Vec<String>,
+    },
+    /// `--topic` names no JointState topic of the file.
+    #[error(
+        "topic {topic} is not a `sensor_msgs/msg/JointState` topic of this file; its JointState \
+         topics: {}",
+        list_or_none(.joint_topics)
+    )]
+    TopicNotFound {
+        /// The topic asked for.
+        topic: String,
+        /// The file's JointState topics.
+        joint_topics: Vec<String>,
+    },
+    /// No `/joint_states`, and not exactly one JointState topic names every arm joint.
+    #[error(
+        "no /joint_states topic, and {covering} of the JointState topics name every arm joint, \
+         so which one holds the arm is unclear; choose one with --topic (or map the joint names \
+         with --joints). JointState topics found: {}",
+        list_or_none(.joint_topics)
+    )]
+    AmbiguousTopic {
+        /// How many topics name every requested joint (0 or more than 1).
+        covering: usize,
+        /// Each JointState topic with the joints its messages name.
+        joint_topics: Vec<String>,
     },
     /// The joint-state topic has no messages.
     #[error("topic {topic} has no messages: the recording holds no joint samples")]

@@ -1,5 +1,6 @@
 //! Reading a recording, ours or a user's ROS 2 one: scan the records, pick the joint-state
-//! topic, decode the CDR messages, match joints by name.
+//! topic, decode the CDR messages, match joints by name, merge messages carrying subsets of
+//! the joints.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -11,7 +12,7 @@ use super::write::check_joint_names;
 use super::{
     BALL_POSE_TOPIC, EPISODE_METADATA_PREFIX, EpisodeKind, EpisodeMeta, JOINT_STATE_SCHEMA,
     JOINT_STATE_TOPIC, JointRecording, JointSample, MAX_ABS_POSITION, MESSAGE_ENCODING, McapError,
-    McapReadError, POSE_STAMPED_SCHEMA, PoseSample,
+    McapReadError, POSE_STAMPED_SCHEMA, PoseSample, ReadOptions,
 };
 
 struct ChannelInfo {
@@ -124,12 +125,48 @@ fn stamp_ns(
     Ok(sec * 1_000_000_000 + u64::from(nanosec))
 }
 
-fn joint_sample(
+/// One decoded JointState message: the requested joints it names (by index into the
+/// requested names) with their position and, when present, velocity and effort.
+/// One joint's values in one message.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    stamp_ns: u64,
+    position: f64,
+    velocity: Option<f64>,
+    effort: Option<f64>,
+}
+
+/// A sample from every requested joint's values, in order; velocity and effort are empty
+/// unless every joint has one.
+fn sample_of(stamp_ns: u64, seen: &[Seen]) -> JointSample {
+    let all = |f: fn(&Seen) -> Option<f64>| {
+        seen.iter()
+            .map(f)
+            .collect::<Option<Vec<f64>>>()
+            .unwrap_or_default()
+    };
+    JointSample {
+        stamp_ns,
+        position: seen.iter().map(|x| x.position).collect(),
+        velocity: all(|x| x.velocity),
+        effort: all(|x| x.effort),
+    }
+}
+
+struct Partial {
+    stamp_ns: u64,
+    /// `(requested joint index, value)` of each requested joint it names.
+    joints: Vec<(usize, Seen)>,
+    /// The names the message carries (for the error when a joint is never seen).
+    names: Vec<String>,
+}
+
+fn decode_message(
     msg: &RawMessage,
     joint_names: &[&str],
     topic: &str,
     index: usize,
-) -> Result<JointSample, McapError> {
+) -> Result<Partial, McapError> {
     let js: JointState = msgs::from_cdr(&msg.data, topic, index)?;
     let n = js.name.len();
     for (field, len, optional) in [
@@ -157,58 +194,125 @@ fn joint_sample(
             });
         }
     }
-    let mut order = Vec::with_capacity(joint_names.len());
-    for &joint in joint_names {
-        let i = *by_name.get(joint).ok_or_else(|| McapError::MissingJoint {
-            joint: joint.to_owned(),
-            topic: topic.to_owned(),
-            index,
-            available: js.name.clone(),
-        })?;
-        order.push(i);
-    }
-    let pick = |values: &[f64]| -> Vec<f64> {
-        if values.is_empty() {
-            Vec::new()
-        } else {
-            order
-                .iter()
-                .filter_map(|&i| values.get(i).copied())
-                .collect()
+    let mut joints = Vec::with_capacity(joint_names.len());
+    for (j, &joint) in joint_names.iter().enumerate() {
+        let Some(&i) = by_name.get(joint) else {
+            continue;
+        };
+        let Some(&value) = js.position.get(i) else {
+            continue;
+        };
+        if !value.is_finite() {
+            return Err(McapError::NonFinite {
+                joint: joint.to_owned(),
+                value,
+                topic: topic.to_owned(),
+                index,
+            });
         }
-    };
-    let position = pick(&js.position);
-    if let Some((joint, &value)) = joint_names
-        .iter()
-        .zip(&position)
-        .find(|(_, v)| !v.is_finite())
-    {
-        return Err(McapError::NonFinite {
-            joint: (*joint).to_owned(),
-            value,
-            topic: topic.to_owned(),
-            index,
-        });
+        if value.abs() > MAX_ABS_POSITION {
+            return Err(McapError::PositionOutOfRange {
+                joint: joint.to_owned(),
+                value,
+                limit: MAX_ABS_POSITION,
+                topic: topic.to_owned(),
+                index,
+            });
+        }
+        joints.push((
+            j,
+            (
+                value,
+                js.velocity.get(i).copied(),
+                js.effort.get(i).copied(),
+            ),
+        ));
     }
-    if let Some((joint, &value)) = joint_names
-        .iter()
-        .zip(&position)
-        .find(|(_, v)| v.abs() > MAX_ABS_POSITION)
-    {
-        return Err(McapError::PositionOutOfRange {
-            joint: (*joint).to_owned(),
-            value,
-            limit: MAX_ABS_POSITION,
-            topic: topic.to_owned(),
-            index,
-        });
-    }
-    Ok(JointSample {
-        stamp_ns: stamp_ns(&js.header.stamp, msg.log_time, topic, index)?,
-        position,
-        velocity: pick(&js.velocity),
-        effort: pick(&js.effort),
+    let stamp_ns = stamp_ns(&js.header.stamp, msg.log_time, topic, index)?;
+    Ok(Partial {
+        stamp_ns,
+        joints: joints
+            .into_iter()
+            .map(|(j, (position, velocity, effort))| {
+                (
+                    j,
+                    Seen {
+                        stamp_ns,
+                        position,
+                        velocity,
+                        effort,
+                    },
+                )
+            })
+            .collect(),
+        names: js.name,
     })
+}
+
+/// The joint samples of a topic's messages (in log-time order): a message naming every
+/// requested joint is one sample; messages naming subsets are merged, a sample being complete
+/// when every requested joint was seen within `tolerance_ns` (stamped with the completing
+/// message). Returns the samples and, for each, the index of the message that completed it.
+fn merge_samples(
+    messages: &[&RawMessage],
+    joint_names: &[&str],
+    topic: &str,
+    tolerance_ns: u64,
+) -> Result<(Vec<JointSample>, Vec<usize>), McapError> {
+    let n = joint_names.len();
+    let mut samples = Vec::new();
+    let mut indices = Vec::new();
+    let mut pending: Vec<Option<Seen>> = vec![None; n];
+    // (message index, index of a requested joint it lacks, the names it carries)
+    let mut first_incomplete: Option<(usize, usize, Vec<String>)> = None;
+    for (index, m) in messages.iter().enumerate() {
+        let p = decode_message(m, joint_names, topic, index)?;
+        if p.joints.len() == n {
+            // The whole arm in one message (our own files, most drivers).
+            let seen: Vec<Seen> = p.joints.iter().map(|(_, x)| *x).collect();
+            samples.push(sample_of(p.stamp_ns, &seen));
+            indices.push(index);
+            pending.iter_mut().for_each(|x| *x = None);
+            continue;
+        }
+        if first_incomplete.is_none() {
+            let missing = (0..n)
+                .find(|j| !p.joints.iter().any(|x| x.0 == *j))
+                .unwrap_or(0);
+            first_incomplete = Some((index, missing, p.names.clone()));
+        }
+        for &(j, x) in &p.joints {
+            if let Some(slot) = pending.get_mut(j) {
+                *slot = Some(x);
+            }
+        }
+        let Some(seen) = pending.iter().copied().collect::<Option<Vec<Seen>>>() else {
+            continue;
+        };
+        let oldest = seen.iter().map(|x| x.stamp_ns).min().unwrap_or(p.stamp_ns);
+        let newest = seen.iter().map(|x| x.stamp_ns).max().unwrap_or(p.stamp_ns);
+        if newest - oldest > tolerance_ns {
+            continue;
+        }
+        samples.push(sample_of(p.stamp_ns, &seen));
+        indices.push(index);
+        pending.iter_mut().for_each(|x| *x = None);
+    }
+    if samples.is_empty()
+        && let Some((index, missing, available)) = first_incomplete
+    {
+        return Err(McapError::MissingJoint {
+            joint: joint_names
+                .get(missing)
+                .copied()
+                .unwrap_or_default()
+                .to_owned(),
+            topic: topic.to_owned(),
+            index,
+            available,
+        });
+    }
+    Ok((samples, indices))
 }
 
 fn parse_episode(m: &records::Metadata) -> Result<EpisodeMeta, McapError> {
@@ -261,17 +365,29 @@ fn parse_episode(m: &records::Metadata) -> Result<EpisodeMeta, McapError> {
     })
 }
 
+/// Decode a joint recording from MCAP bytes with the default [`ReadOptions`]; see
+/// [`decode_with`].
+pub fn decode(bytes: &[u8], joint_names: &[&str]) -> Result<JointRecording, McapError> {
+    decode_with(bytes, joint_names, &ReadOptions::default())
+}
+
 /// Decode a joint recording from MCAP bytes, ours or a user's ROS 2 recording.
 ///
-/// - Joint states: every channel whose schema is `sensor_msgs/msg/JointState` with message
-///   encoding `cdr`, on any topic. If several topics qualify, `/joint_states` is preferred,
-///   otherwise the alphabetically first topic is used. Messages are sorted by log time.
+/// - Joint states: channels whose schema is `sensor_msgs/msg/JointState` with message
+///   encoding `cdr`. The topic is `options.topic` when given (an error listing the JointState
+///   topics when absent); otherwise `/joint_states` when present, else the only JointState
+///   topic, else the only one whose messages together name every requested joint, else an
+///   error listing the JointState topics and their joints. Messages are sorted by log time.
 /// - CDR: plain CDR in either byte order (encapsulation `00 00` or `00 01`); anything else is
 ///   an error.
 /// - Joints are matched by name: a message may list more joints, in any order; the sample's
-///   vectors follow `joint_names`. A requested joint missing from a message is an error naming
-///   the joint and the message index; so is a NaN or infinite requested position, or one
-///   beyond +-[`MAX_ABS_POSITION`].
+///   vectors follow `joint_names`. A message naming only some of the requested joints (a
+///   driver publishing arm and gripper, or groups of joints, separately) is merged with its
+///   neighbours: a sample is complete when every requested joint was seen within
+///   `options.merge_tolerance_ns` ([`MERGE_TOLERANCE_NS`], 5 ms, by default), stamped with the
+///   message that completed it. When no sample completes, the error names the first message's
+///   missing joint. A NaN or infinite requested position, or one beyond
+///   +-[`MAX_ABS_POSITION`], is an error naming the joint and the message index.
 /// - Chunks are checked before they are read (`chunks`): declared sizes against limits, the
 ///   data decompressed into a bounded buffer against its size and CRC.
 /// - `velocity` and `effort` are left empty when a message's sequences are empty (ROS allows
@@ -281,7 +397,11 @@ fn parse_episode(m: &records::Metadata) -> Result<EpisodeMeta, McapError> {
 ///   such record** (a user's recording) there is one episode: id 0, kind Demonstration,
 ///   `ball_in_cup = false`, spanning the first to the last sample stamp.
 /// - Ball poses come from `/ball_pose` (`geometry_msgs/msg/PoseStamped`, `cdr`) if present.
-pub fn decode(bytes: &[u8], joint_names: &[&str]) -> Result<JointRecording, McapError> {
+pub fn decode_with(
+    bytes: &[u8],
+    joint_names: &[&str],
+    options: &ReadOptions,
+) -> Result<JointRecording, McapError> {
     check_joint_names(joint_names)?;
     let contents = scan(bytes)?;
 
@@ -295,37 +415,76 @@ pub fn decode(bytes: &[u8], joint_names: &[&str]) -> Result<JointRecording, Mcap
         .map(|c| c.topic.as_str())
         .collect();
     topics.sort_unstable();
-    let topic = match topics
-        .iter()
-        .find(|t| **t == JOINT_STATE_TOPIC)
-        .or(topics.first())
-    {
-        Some(t) => (*t).to_owned(),
+    topics.dedup();
+    if topics.is_empty() {
+        return Err(McapError::NoJointStateChannel {
+            channels: contents
+                .channels
+                .values()
+                .map(|c| format!("{} ({}, {})", c.topic, c.schema_name, c.message_encoding))
+                .collect(),
+        });
+    }
+    let ids_of = |topic: &str| -> Vec<u16> {
+        contents
+            .channels
+            .iter()
+            .filter(|(_, c)| is_joint(c) && c.topic == topic)
+            .map(|(id, _)| *id)
+            .collect()
+    };
+    let topic = match &options.topic {
+        Some(t) => {
+            if !topics.contains(&t.as_str()) {
+                return Err(McapError::TopicNotFound {
+                    topic: t.clone(),
+                    joint_topics: topics.iter().map(|t| (*t).to_owned()).collect(),
+                });
+            }
+            t.clone()
+        }
         None => {
-            return Err(McapError::NoJointStateChannel {
-                channels: contents
-                    .channels
-                    .values()
-                    .map(|c| format!("{} ({}, {})", c.topic, c.schema_name, c.message_encoding))
-                    .collect(),
-            });
+            if topics.contains(&JOINT_STATE_TOPIC) {
+                JOINT_STATE_TOPIC.to_owned()
+            } else if let [only] = topics.as_slice() {
+                (*only).to_owned()
+            } else {
+                // The topics whose messages together name every requested joint.
+                let mut described = Vec::new();
+                let mut covering = Vec::new();
+                for t in &topics {
+                    let mut names = std::collections::BTreeSet::new();
+                    for m in messages_of(&contents, &ids_of(t)) {
+                        if let Ok(js) = msgs::from_cdr::<JointState>(&m.data, t, 0) {
+                            names.extend(js.name);
+                        }
+                    }
+                    if joint_names.iter().all(|j| names.contains(*j)) {
+                        covering.push((*t).to_owned());
+                    }
+                    described.push(format!(
+                        "{t} (joints: {})",
+                        names.into_iter().collect::<Vec<_>>().join(", ")
+                    ));
+                }
+                match covering.as_slice() {
+                    [one] => one.clone(),
+                    _ => {
+                        return Err(McapError::AmbiguousTopic {
+                            covering: covering.len(),
+                            joint_topics: described,
+                        });
+                    }
+                }
+            }
         }
     };
-    let ids: Vec<u16> = contents
-        .channels
-        .iter()
-        .filter(|(_, c)| is_joint(c) && c.topic == topic)
-        .map(|(id, _)| *id)
-        .collect();
-    let messages = messages_of(&contents, &ids);
+    let messages = messages_of(&contents, &ids_of(&topic));
     if messages.is_empty() {
         return Err(McapError::NoSamples { topic });
     }
-    let samples = messages
-        .iter()
-        .enumerate()
-        .map(|(index, m)| joint_sample(m, joint_names, &topic, index))
-        .collect::<Result<Vec<_>, _>>()?;
+    let (samples, message_index) =
+        merge_samples(&messages, joint_names, &topic, options.merge_tolerance_ns)?;
 
     let ball_ids: Vec<u16> = contents
         .channels
@@ -372,6 +531,7 @@ pub fn decode(bytes: &[u8], joint_names: &[&str]) -> Result<JointRecording, Mcap
     if let Some(pair) = episodes.windows(2).find(|w| w[0].id == w[1].id) {
         return Err(McapError::DuplicateEpisode { id: pair[0].id });
     }
+    let episodes_from_metadata = !episodes.is_empty();
     if episodes.is_empty() {
         let stamps = samples.iter().map(|s| s.stamp_ns);
         episodes.push(EpisodeMeta {
@@ -385,7 +545,10 @@ pub fn decode(bytes: &[u8], joint_names: &[&str]) -> Result<JointRecording, Mcap
 
     Ok(JointRecording {
         joint_names: joint_names.iter().map(|s| (*s).to_owned()).collect(),
+        topic,
         samples,
+        message_index,
+        episodes_from_metadata,
         episodes,
         ball,
     })
@@ -393,11 +556,20 @@ pub fn decode(bytes: &[u8], joint_names: &[&str]) -> Result<JointRecording, Mcap
 
 /// Read and [`decode`] an MCAP file; errors name the file.
 pub fn read_file(path: &Path, joint_names: &[&str]) -> Result<JointRecording, McapReadError> {
+    read_file_with(path, joint_names, &ReadOptions::default())
+}
+
+/// Read and [`decode_with`] an MCAP file; errors name the file.
+pub fn read_file_with(
+    path: &Path,
+    joint_names: &[&str],
+    options: &ReadOptions,
+) -> Result<JointRecording, McapReadError> {
     let bytes = std::fs::read(path).map_err(|cause| McapReadError::Io {
         path: path.to_owned(),
         cause,
     })?;
-    decode(&bytes, joint_names).map_err(|error| McapReadError::Decode {
+    decode_with(&bytes, joint_names, options).map_err(|error| McapReadError::Decode {
         path: path.to_owned(),
         error,
     })

@@ -65,6 +65,21 @@ pub struct DiscretiseParams {
     /// `exp(reward_sharpness)` times the median state's (default 6, i.e. ~400x; see the figures
     /// in `discretise_timing`). >= 0, finite.
     pub reward_sharpness: f64,
+    /// Which state is the goal (default [`GoalChoice::Last`], the demonstrations' last states).
+    pub goal: GoalChoice,
+}
+
+/// How the goal state is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum GoalChoice {
+    /// The most common state of the successful demonstrations' last samples (lowest index on a
+    /// tie).
+    #[default]
+    Last,
+    /// This mixture component (from 0, below `components`).
+    State(usize),
+    /// The component this joint configuration (rad) is assigned to.
+    Joints([f64; DIM]),
 }
 
 impl Default for DiscretiseParams {
@@ -77,6 +92,7 @@ impl Default for DiscretiseParams {
             tolerance: 1e-3,
             subsample: 1,
             reward_sharpness: 6.0,
+            goal: GoalChoice::Last,
         }
     }
 }
@@ -119,6 +135,22 @@ impl DiscretiseParams {
                 self.reward_sharpness,
                 "must be finite and >= 0",
             );
+        }
+        match self.goal {
+            GoalChoice::Last => {}
+            GoalChoice::State(n) if n >= self.components => {
+                return bad(
+                    "goal",
+                    n as f64,
+                    "must be a state below the number of components",
+                );
+            }
+            GoalChoice::State(_) => {}
+            GoalChoice::Joints(q) => {
+                if let Some(v) = q.iter().find(|v| !v.is_finite()) {
+                    return bad("goal", *v, "joint positions must be finite (rad)");
+                }
+            }
         }
         Ok(())
     }
@@ -416,8 +448,13 @@ pub fn discretise_observed(
         .filter(|(e, _)| e.demonstration && e.reached_goal)
         .filter_map(|(_, l)| l.last().copied())
         .collect();
-    let goal =
-        graph::most_common(&last_labels, k).ok_or(DiscretiseError::NoSuccessfulDemonstration)?;
+    let goal = match params.goal {
+        GoalChoice::Last => {
+            graph::most_common(&last_labels, k).ok_or(DiscretiseError::NoSuccessfulDemonstration)?
+        }
+        GoalChoice::State(n) => n,
+        GoalChoice::Joints(q) => fitted.mixture.assign_with(&q, &mut scratch),
+    };
     let reward = graph::reward_weights(&log_overlap, goal, params.reward_sharpness)?;
 
     let sequences: Vec<Vec<usize>> = labels.iter().map(|l| graph::collapse(l)).collect();

@@ -218,8 +218,24 @@ fn element_name(kind: &str, link: &str, name: Option<&String>, index: usize) -> 
     }
 }
 
+/// Largest length a URDF may give (an origin or a shape's size), metres: robots fit in a lab.
+/// rapier computes in f32: far larger lengths made its joint-motor clamps panic on NaN
+/// (an inertial origin of 1e15 m) and parry's contact search index past its simplex (a box of
+/// 1.8e19 m), both found by `ilirl fuzz`.
+pub const MAX_LENGTH_M: f64 = 100.0;
+
+/// Largest magnitude of any other number (masses, inertias, limits, dynamics), well inside f32.
+pub const MAX_MAGNITUDE: f64 = 1e9;
+
 fn finite(element: &str, field: &str, value: f64) -> Result<(), KinematicsError> {
-    if value.is_finite() {
+    if value.is_finite() && value.abs() > MAX_MAGNITUDE {
+        Err(KinematicsError::OutOfRange {
+            element: element.to_string(),
+            field: field.to_string(),
+            value,
+            requirement: "at most 1e9 in magnitude",
+        })
+    } else if value.is_finite() {
         Ok(())
     } else {
         Err(KinematicsError::NonFinite {
@@ -239,6 +255,16 @@ fn finite3(element: &str, field: &str, v: &[f64; 3]) -> Result<(), KinematicsErr
 
 fn finite_pose(element: &str, pose: &urdf_rs::Pose) -> Result<(), KinematicsError> {
     finite3(element, "origin xyz", &pose.xyz.0)?;
+    for (i, &x) in pose.xyz.0.iter().enumerate() {
+        if x.abs() > MAX_LENGTH_M {
+            return Err(KinematicsError::OutOfRange {
+                element: element.to_string(),
+                field: format!("origin xyz[{i}]"),
+                value: x,
+                requirement: "at most 100 m from its frame",
+            });
+        }
+    }
     finite3(element, "origin rpy", &pose.rpy.0)
 }
 
@@ -304,10 +330,10 @@ fn check_geometry(element: &str, geometry: &urdf_rs::Geometry) -> Result<(), Kin
         requirement,
     };
     let positive = |shape, field, value: f64| {
-        if value.is_finite() && value > 0.0 {
+        if value.is_finite() && value > 0.0 && value <= MAX_LENGTH_M {
             Ok(())
         } else {
-            Err(bad(shape, field, value, "finite and > 0 (m)"))
+            Err(bad(shape, field, value, "finite, > 0 and at most 100 (m)"))
         }
     };
     match geometry {
@@ -322,8 +348,13 @@ fn check_geometry(element: &str, geometry: &urdf_rs::Geometry) -> Result<(), Kin
         }
         urdf_rs::Geometry::Capsule { radius, length } => {
             positive("capsule", "radius", *radius)?;
-            if !(length.is_finite() && *length >= 0.0) {
-                return Err(bad("capsule", "length", *length, "finite and >= 0 (m)"));
+            if !(length.is_finite() && *length >= 0.0 && *length <= MAX_LENGTH_M) {
+                return Err(bad(
+                    "capsule",
+                    "length",
+                    *length,
+                    "finite, >= 0 and at most 100 (m)",
+                ));
             }
         }
         urdf_rs::Geometry::Sphere { radius } => positive("sphere", "radius", *radius)?,

@@ -95,6 +95,15 @@ pub enum KinematicsError {
         upper: f64,
         effort: f64,
     },
+    #[error("{element} {field}=\"{value}\" is out of range: {requirement}")]
+    OutOfRange {
+        /// The URDF element, e.g. `<link name="panda_link3"> <inertial>`.
+        element: String,
+        /// The attribute, e.g. `origin xyz[1]`.
+        field: String,
+        value: f64,
+        requirement: &'static str,
+    },
     #[error("{element} {field}=\"{value}\" is not finite")]
     NonFinite {
         /// The URDF element, e.g. `<link name="panda_link3"> <inertial>`.

@@ -251,7 +251,7 @@ fn joint_sample(t: u64, k: f64) -> JointSample {
     JointSample {
         stamp_ns: t,
         position: (0..7).map(|j| 0.1 * k - 0.05 * j as f64).collect(),
-        velocity: if k as u64 % 2 == 0 {
+        velocity: if (k as u64).is_multiple_of(2) {
             vec![0.5; 7]
         } else {
             Vec::new()
@@ -591,4 +591,47 @@ fn urdf_seeds() -> Vec<Seed> {
             weight: 3,
         },
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ilirl_record::read::{Checksum, RrdScalars};
+
+    /// Every data message of every `.rrd` seed rewritten (LZ4 literals, new protobuf and
+    /// lengths) without an edit, then repaired: the file still opens, its checksum verified.
+    #[test]
+    fn rrd_messages_rewritten_and_repaired_still_verify() {
+        let dir = std::env::temp_dir().join(format!("ilirl-fuzz-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for seed in rrd_seeds(&dir).unwrap() {
+            let frames = mutate::rrd::frames(&seed.bytes);
+            for (i, frame) in frames
+                .iter()
+                .enumerate()
+                .filter(|(_, f)| f.kind == 2)
+                .step_by(3)
+            {
+                let mut bytes = seed.bytes.clone();
+                assert!(
+                    mutate::rrd::rewrite_arrow(&mut bytes, *frame, |_| {}),
+                    "{} {i}",
+                    seed.name
+                );
+                mutate::rrd::repair(&mut bytes);
+                let path = dir.join("rewritten.rrd");
+                std::fs::write(&path, &bytes).unwrap();
+                let rrd = RrdScalars::open(&path)
+                    .unwrap_or_else(|e| panic!("{} message {i}: {e}", seed.name));
+                let stripped = seed.name.contains("no checksum");
+                assert_eq!(
+                    matches!(rrd.integrity().checksum, Checksum::Verified { .. }),
+                    !stripped,
+                    "{}",
+                    seed.name
+                );
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

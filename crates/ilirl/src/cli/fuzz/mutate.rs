@@ -819,20 +819,223 @@ pub mod rrd {
         else {
             return false;
         };
-        let count = last.offset.to_string();
-        if count.len() != digits
-            || data.get(digits_at + digits..digits_at + digits + 7) != Some(b" crc32=")
-        {
+        let crc_at = digits_at + digits + 7;
+        if data.get(digits_at + digits..crc_at) != Some(b" crc32=") {
             return false;
         }
         let crc = format!("{:08x}", crc32(data.get(..last.offset).unwrap_or_default()));
-        let crc_at = digits_at + digits + 7;
-        if let Some(dst) = data.get_mut(digits_at..digits_at + digits) {
-            dst.copy_from_slice(count.as_bytes());
+        // The same number of bytes: the count zero-padded to the width written (the reader
+        // parses "0101234" as 101234), or one digit wider in place of one of the two line
+        // breaks after the CRC (the reader reads the first two words only).
+        let count = last.offset.to_string();
+        let text = if count.len() <= digits {
+            format!("bytes={:0>digits$} crc32={crc}", last.offset)
+        } else if count.len() == digits + 1 && data.get(crc_at + 8..crc_at + 10) == Some(b"\n\n") {
+            format!("bytes={count} crc32={crc}\n")
+        } else {
+            return false;
+        };
+        match data.get_mut(text_at..text_at + text.len()) {
+            Some(dst) => {
+                dst.copy_from_slice(text.as_bytes());
+                true
+            }
+            None => false,
         }
-        if let Some(dst) = data.get_mut(crc_at..crc_at + 8) {
-            dst.copy_from_slice(crc.as_bytes());
+    }
+
+    /// A protobuf field: number, wire type, and its value (the varint, or the bytes).
+    struct Field<'a> {
+        number: u64,
+        wire: u64,
+        varint: u64,
+        bytes: &'a [u8],
+    }
+
+    fn varint(b: &mut &[u8]) -> Option<u64> {
+        let mut v = 0u64;
+        for i in 0..10 {
+            let (&byte, rest) = b.split_first()?;
+            *b = rest;
+            v |= u64::from(byte & 0x7f) << (7 * i);
+            if byte & 0x80 == 0 {
+                return Some(v);
+            }
         }
+        None
+    }
+
+    fn put_varint(out: &mut Vec<u8>, mut v: u64) {
+        while v >= 0x80 {
+            out.push((v as u8) | 0x80);
+            v >>= 7;
+        }
+        out.push(v as u8);
+    }
+
+    fn fields(mut b: &[u8]) -> Option<Vec<Field<'_>>> {
+        let mut out = Vec::new();
+        while !b.is_empty() {
+            let key = varint(&mut b)?;
+            let (number, wire) = (key >> 3, key & 7);
+            let (varint_value, bytes) = match wire {
+                0 => (varint(&mut b)?, &[][..]),
+                1 | 5 => {
+                    let n = if wire == 1 { 8 } else { 4 };
+                    let (v, rest) = b.split_at_checked(n)?;
+                    b = rest;
+                    (0, v)
+                }
+                2 => {
+                    let n = usize::try_from(varint(&mut b)?).ok()?;
+                    let (v, rest) = b.split_at_checked(n)?;
+                    b = rest;
+                    (0, v)
+                }
+                _ => return None,
+            };
+            out.push(Field {
+                number,
+                wire,
+                varint: varint_value,
+                bytes,
+            });
+        }
+        Some(out)
+    }
+
+    /// An LZ4 block (the format `lz4_flex::block` reads), at most `max` bytes out.
+    fn lz4_decompress(src: &[u8], max: usize) -> Option<Vec<u8>> {
+        let mut out = Vec::with_capacity(max);
+        let mut i = 0;
+        let length = |i: &mut usize, mut n: usize| -> Option<usize> {
+            if n == 15 {
+                loop {
+                    let b = *src.get(*i)?;
+                    *i += 1;
+                    n += usize::from(b);
+                    if b != 255 {
+                        break;
+                    }
+                }
+            }
+            Some(n)
+        };
+        loop {
+            let token = *src.get(i)?;
+            i += 1;
+            let literals = length(&mut i, usize::from(token >> 4))?;
+            out.extend_from_slice(src.get(i..i + literals)?);
+            i += literals;
+            if i >= src.len() {
+                return (out.len() <= max).then_some(out);
+            }
+            let offset = usize::from(u16::from_le_bytes([*src.get(i)?, *src.get(i + 1)?]));
+            i += 2;
+            let n = length(&mut i, usize::from(token & 15))? + 4;
+            if offset == 0 || offset > out.len() || out.len() + n > max {
+                return None;
+            }
+            let start = out.len() - offset;
+            for k in 0..n {
+                let b = *out.get(start + k)?;
+                out.push(b);
+            }
+        }
+    }
+
+    /// `bytes` as one LZ4 block of literals only.
+    fn lz4_literals(bytes: &[u8]) -> Vec<u8> {
+        let mut out = Vec::with_capacity(bytes.len() + bytes.len() / 255 + 2);
+        let n = bytes.len();
+        if n < 15 {
+            out.push((n as u8) << 4);
+        } else {
+            out.push(0xf0);
+            let mut rest = n - 15;
+            while rest >= 255 {
+                out.push(255);
+                rest -= 255;
+            }
+            out.push(rest as u8);
+        }
+        out.extend_from_slice(bytes);
+        out
+    }
+
+    /// Edit the Arrow IPC inside data message `frame`: decompress its LZ4 payload, edit the
+    /// IPC bytes (flatbuffer metadata and buffers), store them again as LZ4 literals, and
+    /// rewrite the protobuf and the message length. `false` if the message does not parse.
+    fn edit_arrow(data: &mut Vec<u8>, frame: Frame, rng: &mut Rng) -> bool {
+        rewrite_arrow(data, frame, |ipc| {
+            let len = ipc.len();
+            for _ in 0..rng.gen_range(1..=4) {
+                if rng.gen_bool(0.8) {
+                    in_place_edit(ipc, 0..len, rng);
+                } else {
+                    generic_edit(ipc, &[], rng);
+                }
+            }
+        })
+    }
+
+    /// [`edit_arrow`] with the edit given.
+    pub fn rewrite_arrow(
+        data: &mut Vec<u8>,
+        frame: Frame,
+        edit: impl FnOnce(&mut Vec<u8>),
+    ) -> bool {
+        let payload = frame.offset + MESSAGE_HEADER..frame.end();
+        let Some(fields) = data.get(payload.clone()).and_then(fields) else {
+            return false;
+        };
+        let compression = fields
+            .iter()
+            .find(|f| f.number == 2)
+            .map_or(0, |f| f.varint);
+        let size = fields
+            .iter()
+            .find(|f| f.number == 3)
+            .map_or(0, |f| f.varint);
+        let Some(stored) = fields.iter().find(|f| f.number == 5 && f.wire == 2) else {
+            return false;
+        };
+        let mut ipc = if compression == 2 {
+            match usize::try_from(size)
+                .ok()
+                .and_then(|n| lz4_decompress(stored.bytes, n))
+            {
+                Some(ipc) => ipc,
+                None => return false,
+            }
+        } else {
+            stored.bytes.to_vec()
+        };
+        edit(&mut ipc);
+        let new_payload = if compression == 2 {
+            lz4_literals(&ipc)
+        } else {
+            ipc.clone()
+        };
+        let mut proto = Vec::with_capacity(new_payload.len() + 64);
+        for f in &fields {
+            put_varint(&mut proto, (f.number << 3) | f.wire);
+            match (f.number, f.wire) {
+                (3, 0) if compression == 2 => put_varint(&mut proto, ipc.len() as u64),
+                (_, 0) => put_varint(&mut proto, f.varint),
+                (5, 2) => {
+                    put_varint(&mut proto, new_payload.len() as u64);
+                    proto.extend_from_slice(&new_payload);
+                }
+                (_, 2) => {
+                    put_varint(&mut proto, f.bytes.len() as u64);
+                    proto.extend_from_slice(f.bytes);
+                }
+                _ => proto.extend_from_slice(f.bytes),
+            }
+        }
+        put_word(data, frame.offset + 8, 8, proto.len() as u64, false);
+        data.splice(payload, proto);
         true
     }
 
@@ -865,7 +1068,22 @@ pub mod rrd {
         let Some(&frame) = frames.get(rng.gen_range(0..frames.len().max(1))) else {
             return "rrd-none";
         };
-        match rng.gen_range(0..8) {
+        match rng.gen_range(0..10) {
+            8 | 9 => {
+                // The Arrow data inside a message, past LZ4.
+                let arrows: Vec<&Frame> = data_frames
+                    .iter()
+                    .filter(|f| f.kind == KIND_ARROW)
+                    .collect();
+                let Some(&&f) = arrows.get(rng.gen_range(0..arrows.len().max(1))) else {
+                    return "rrd-none";
+                };
+                if edit_arrow(data, f, rng) {
+                    "rrd-edit-arrow"
+                } else {
+                    "rrd-none"
+                }
+            }
             0..=2 => {
                 // The payload of one message, length kept: reaches protobuf, LZ4 and Arrow.
                 let payload = frame.offset + MESSAGE_HEADER..frame.end();
@@ -924,6 +1142,39 @@ pub mod rrd {
                 data.splice(a.offset..b.end(), both);
                 "rrd-swap-messages"
             }
+        }
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        #[test]
+        fn lz4_literals_decompress_back_and_matches_copy() {
+            for n in [0, 1, 14, 15, 16, 269, 270, 600] {
+                let bytes: Vec<u8> = (0..n).map(|i| (i * 7 % 251) as u8).collect();
+                assert_eq!(lz4_decompress(&lz4_literals(&bytes), n).unwrap(), bytes);
+            }
+            // "ab" then a match of 6 at offset 2: "abababab".
+            assert_eq!(
+                lz4_decompress(&[0x22, b'a', b'b', 2, 0, 0x00], 8).unwrap(),
+                b"abababab"
+            );
+            assert_eq!(lz4_decompress(&[0x22, b'a', b'b', 3, 0], 8), None);
+        }
+
+        #[test]
+        fn protobuf_fields_round_trip() {
+            let mut proto = Vec::new();
+            put_varint(&mut proto, 3 << 3);
+            put_varint(&mut proto, 300);
+            put_varint(&mut proto, (5 << 3) | 2);
+            put_varint(&mut proto, 3);
+            proto.extend_from_slice(b"xyz");
+            let f = fields(&proto).unwrap();
+            assert_eq!((f[0].number, f[0].varint), (3, 300));
+            assert_eq!((f[1].number, f[1].bytes), (5, &b"xyz"[..]));
+            assert!(fields(&proto[..proto.len() - 1]).is_none());
         }
     }
 }
@@ -1047,6 +1298,35 @@ pub mod mcap {
                 both.extend_from_slice(&first);
                 data.splice(a.offset..b.end(), both);
                 "mcap-swap-records"
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crc32_is_the_ieee_one() {
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        assert_eq!(crc32(b""), 0);
+    }
+
+    #[test]
+    fn the_same_stream_gives_the_same_edits() {
+        let seed = b"{\"a\": [1, 2.5, -3], \"b\": {\"c\": 1e3}}".to_vec();
+        for format in [Format::Json, Format::Xml, Format::Rrd, Format::Mcap] {
+            let run = |i| {
+                let mut rng = ilirl_core::seed::stream(1, "t", i);
+                let mut data = seed.clone();
+                let names = mutate(&mut data, format, std::slice::from_ref(&seed), &mut rng);
+                (data, names)
+            };
+            for i in 0..200 {
+                let (a, b) = (run(i), run(i));
+                assert_eq!(a, b);
+                assert!(a.0.len() <= MAX_INPUT_BYTES);
             }
         }
     }
