@@ -32,15 +32,11 @@ pub struct MergeArgs {
 impl MergeArgs {
     pub fn run(self) -> anyhow::Result<()> {
         let started = std::time::Instant::now();
-        let first = self
-            .parts
-            .first()
-            .map(|p| shard::Part::read(p))
-            .transpose()?;
-        if first.is_some_and(|p| p.fingerprint.command == "robot") {
-            return self.robot();
+        let (fingerprint, parts) = shard::join_parts(&self.parts)?;
+        if fingerprint.command == "robot" {
+            return self.robot(&fingerprint, parts);
         }
-        let joined = shard::join(&self.parts)?;
+        let joined = shard::join(fingerprint, parts)?;
         let f = &joined.fingerprint;
         if self.out.is_some() && !f.keep_weights {
             anyhow::bail!(
@@ -108,14 +104,18 @@ impl MergeArgs {
     }
 
     /// Join the parts of `ilirl robot --shard`: the summary and the experiment's table.
-    fn robot(&self) -> anyhow::Result<()> {
+    fn robot(
+        &self,
+        fingerprint: &shard::Fingerprint,
+        parts: Vec<shard::Part>,
+    ) -> anyhow::Result<()> {
         if self.out.is_some() {
             anyhow::bail!(
                 "--out: a robot sweep's recording is written by the unsharded `ilirl robot` \
                  (the shards write none); merge robot parts with --summary only"
             );
         }
-        let (summary, bytes) = crate::robot_experiment::summary::join(&self.parts)?;
+        let (summary, bytes) = crate::robot_experiment::summary::join(fingerprint, parts)?;
         out!("{}", experiment::render(&summary))?;
         if let Some(path) = &self.summary {
             ilirl_io::atomic::write_bytes(path, &bytes)?;

@@ -437,13 +437,9 @@ pub fn join_parts(paths: &[PathBuf]) -> anyhow::Result<(Fingerprint, Vec<Part>)>
     Ok((fingerprint, ordered))
 }
 
-/// Join the parts of an `experiment` or `paper` run ([`join_parts`], then the experiments'
-/// results over all seeds).
-pub fn join(paths: &[PathBuf]) -> anyhow::Result<Joined> {
-    let (fingerprint, ordered) = join_parts(paths)?;
-    if fingerprint.command == "robot" {
-        bail!("parts of `ilirl robot` are joined by join_parts and the robot experiment");
-    }
+/// The joined results of an `experiment` or `paper` run from its parts ([`join_parts`]):
+/// every experiment over all seeds.
+pub fn join(fingerprint: Fingerprint, ordered: Vec<Part>) -> anyhow::Result<Joined> {
     let results = rebuild(&fingerprint, ordered)?;
     Ok(Joined {
         fingerprint,

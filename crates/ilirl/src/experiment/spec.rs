@@ -486,17 +486,6 @@ pub fn parse(text: &str) -> Result<SweepSpec, String> {
             cells.len()
         ));
     }
-    for c in &cells {
-        if c.env == EnvName::Hanoi && c.choices.features != Features::Rbf16 {
-            // Checked again when the task is built; caught here before any work.
-            if !swept.iter().any(|(a, _)| a == "env") {
-                return Err(format!(
-                    "features = {}: only the gridworlds have other features than their own",
-                    c.choices.features.name()
-                ));
-            }
-        }
-    }
     Ok(SweepSpec {
         seeds,
         seed,

@@ -128,12 +128,11 @@ pub fn final_errors(summary: &ExperimentSummary) -> Vec<FinalErrors> {
 /// MDP and the rollouts from the part holding seed index 0, the experiment's statistics over
 /// every seed. Byte-identical to the unsharded run's summary (its keys are sorted at every
 /// depth, as a `serde_json::Value` writes them). Returns the experiment summary and the bytes.
-pub fn join(paths: &[std::path::PathBuf]) -> anyhow::Result<(ExperimentSummary, Vec<u8>)> {
+pub fn join(
+    f: &crate::experiment::shard::Fingerprint,
+    parts: Vec<crate::experiment::shard::Part>,
+) -> anyhow::Result<(ExperimentSummary, Vec<u8>)> {
     use crate::experiment::shard;
-    let (f, parts) = shard::join_parts(paths)?;
-    if f.command != "robot" {
-        anyhow::bail!("not parts of `ilirl robot`");
-    }
     let Some(first) = parts
         .iter()
         .find(|p| p.seed_range[0] == 0 && p.seed_range[1] > 0)
@@ -150,9 +149,9 @@ pub fn join(paths: &[std::path::PathBuf]) -> anyhow::Result<(ExperimentSummary, 
         );
     };
     let experiment = params
-        .to_params(&f)?
+        .to_params(f)?
         .check_for(crate::experiment::EnvName::Robot)?;
-    let Some(histories) = shard::histories(&f, parts).into_iter().next() else {
+    let Some(histories) = shard::histories(f, parts).into_iter().next() else {
         anyhow::bail!("a robot part holds no experiment");
     };
     let runs: Vec<_> = experiment
