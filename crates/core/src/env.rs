@@ -10,7 +10,7 @@ use rand::seq::index;
 use crate::irl::occupancy::resolved_steps;
 use crate::irl::{Horizon, IrlError, SoftVi};
 use crate::mdp::grid::Features;
-use crate::mdp::{MdpError, grid, hanoi};
+use crate::mdp::{Mdp, MdpError, Trajectory, grid, hanoi};
 use crate::seed;
 use crate::teach::{DemoPlan, Expert, Task};
 
@@ -43,6 +43,8 @@ pub enum EnvError {
          discounted sum to f64's resolution)"
     )]
     Horizon { value: usize },
+    #[error("{0}")]
+    Custom(String),
     #[error("demos = {layout} {count} is invalid on {env}: expected {expected}")]
     Demos {
         env: &'static str,
@@ -61,6 +63,9 @@ pub enum EnvName {
     Hanoi,
     /// The Panda experiment: its task comes from recordings (`robot_experiment`), not from a name.
     Robot,
+    /// An MDP the caller gives ([`CustomMdp`], e.g. read from an MDP JSON file), built by
+    /// [`build_custom_task`].
+    Custom,
 }
 
 impl EnvName {
@@ -92,6 +97,7 @@ impl EnvName {
             EnvName::Grid3 => "grid3",
             EnvName::Hanoi => "hanoi",
             EnvName::Robot => "robot",
+            EnvName::Custom => "custom",
         }
     }
 
@@ -103,6 +109,7 @@ impl EnvName {
             EnvName::Grid3 => "Grid 3",
             EnvName::Hanoi => "Hanoi",
             EnvName::Robot => "Robot (Panda, 40 GMM states)",
+            EnvName::Custom => "Custom MDP",
         }
     }
 
@@ -111,7 +118,7 @@ impl EnvName {
             EnvName::Grid1 => Some(grid::GridMap::OneGoal),
             EnvName::Grid2 => Some(grid::GridMap::SeveralGoals),
             EnvName::Grid3 => Some(grid::GridMap::Dangerous),
-            EnvName::Hanoi | EnvName::Robot => None,
+            EnvName::Hanoi | EnvName::Robot | EnvName::Custom => None,
         }
     }
 }
@@ -294,8 +301,14 @@ pub fn build_task_with(
     soft_vi: SoftVi,
     seed: u64,
 ) -> Result<Task, EnvError> {
-    if env == EnvName::Robot {
-        return Err(EnvError::RobotByName);
+    match env {
+        EnvName::Robot => return Err(EnvError::RobotByName),
+        EnvName::Custom => {
+            return Err(EnvError::Custom(
+                "a custom MDP's task is built from its MDP (build_custom_task), not by name".into(),
+            ));
+        }
+        _ => {}
     }
     let choices = choices.check(env)?;
     let (mdp, w_star, standard, horizon) = match env.grid_map() {
@@ -368,4 +381,144 @@ pub fn build_task_with(
         env: env.name(),
         source,
     })
+}
+
+/// An MDP the caller gives: the MDP, its horizon, w* and optionally recorded demonstrations.
+#[derive(Debug, Clone)]
+pub struct CustomMdp {
+    pub mdp: Mdp,
+    /// The demonstrations' length when they are sampled ([`Horizon::Infinite`]: [`resolved_steps`]).
+    pub horizon: Horizon,
+    /// w*, one weight per feature.
+    pub true_weights: Vec<f64>,
+    /// Recorded demonstrations; when empty they are sampled from the expert, one from each
+    /// state of positive start probability (or `choices.demos`' random starts).
+    pub demonstrations: Vec<Trajectory>,
+}
+
+/// Build the task of a custom MDP with `choices` and `variant`.
+///
+/// With recorded demonstrations, the errors are measured against their mean feature
+/// expectation (as for the robot's recordings, [`Task::from_demonstrations`]); choices that
+/// would resample them (a horizon, a soft expert, demonstration starts, random actions) are
+/// errors. Without, demonstrations are sampled as for the built-in environments, from the
+/// stream "demos" of `seed` (hard expert) or "soft-demos" (soft expert). Features other than
+/// the default are an error (they are the gridworlds' choice).
+pub fn build_custom_task(
+    custom: CustomMdp,
+    variant: Variant,
+    choices: &Choices,
+    soft_vi: SoftVi,
+    seed: u64,
+) -> Result<Task, EnvError> {
+    let CustomMdp {
+        mdp,
+        horizon,
+        true_weights,
+        demonstrations,
+    } = custom;
+    let bad = |m: String| Err(EnvError::Custom(m));
+    if choices.features != Features::Rbf16 {
+        return Err(EnvError::Features {
+            env: EnvName::Custom.name(),
+            features: choices.features.name(),
+        });
+    }
+    if let Some(value) = choices.w_star_scale
+        && !(value.is_finite() && value > 0.0)
+    {
+        return Err(EnvError::WStarScale { value });
+    }
+    if true_weights.len() != mdp.n_features() {
+        return bad(format!(
+            "true_weights has {} entries, the MDP {} features",
+            true_weights.len(),
+            mdp.n_features()
+        ));
+    }
+    let w_star = match choices.w_star_scale {
+        None => true_weights,
+        Some(scale) => {
+            let l1: f64 = true_weights.iter().map(|x| x.abs()).sum();
+            if l1 == 0.0 {
+                return bad("w_star_scale rescales ||w*||_1, but true_weights are all zero".into());
+            }
+            true_weights.iter().map(|x| x / l1 * scale).collect()
+        }
+    };
+    let mdp = if variant.slip > 0.0 {
+        mdp.with_slip(variant.slip)?
+    } else {
+        mdp
+    };
+    let task_error = |source| EnvError::Task {
+        env: EnvName::Custom.name(),
+        source,
+    };
+    if !demonstrations.is_empty() {
+        for (set, what) in [
+            (choices.horizon.is_some(), "horizon"),
+            (choices.expert != Expert::Hard, "expert = soft"),
+            (choices.demos != DemoStarts::Standard, "demos"),
+            (variant.suboptimal > 0.0, "suboptimal"),
+        ] {
+            if set {
+                return bad(format!(
+                    "{what} chooses how demonstrations are sampled, but the MDP has its own \
+                     demonstrations (remove them from the file to sample)"
+                ));
+            }
+        }
+        return Task::from_demonstrations(mdp, w_star, demonstrations, soft_vi)
+            .map_err(task_error);
+    }
+    let standard: Vec<usize> = (0..mdp.n_states())
+        .filter(|&s| mdp.start()[s] > 0.0)
+        .collect();
+    let starts = match choices.demos {
+        DemoStarts::Standard => standard,
+        DemoStarts::Lattice { count } => {
+            return bad(format!(
+                "demos = lattice-{count} is a gridworld layout; use standard or random-K"
+            ));
+        }
+        DemoStarts::Random { count } => {
+            if !(1..=mdp.n_states()).contains(&count) {
+                return bad(format!(
+                    "demos = random-{count}: expected 1 to {} distinct states",
+                    mdp.n_states()
+                ));
+            }
+            let mut rng = seed::stream(seed, "demo-starts", 0);
+            let mut cells = index::sample(&mut rng, mdp.n_states(), count).into_vec();
+            cells.sort_unstable();
+            cells
+        }
+    };
+    let mdp = if choices.demos == DemoStarts::Standard {
+        mdp
+    } else {
+        let mut start = vec![0.0; mdp.n_states()];
+        for &s in &starts {
+            start[s] += 1.0 / starts.len() as f64;
+        }
+        mdp.with_start(start)?
+    };
+    let horizon = match choices.horizon.unwrap_or(horizon) {
+        Horizon::Finite(h) if (1..=MAX_HORIZON).contains(&h) => h,
+        Horizon::Finite(value) => return Err(EnvError::Horizon { value }),
+        Horizon::Infinite => resolved_steps(mdp.gamma()),
+    };
+    let stream = match choices.expert {
+        Expert::Hard => "demos",
+        Expert::Soft => "soft-demos",
+    };
+    let mut rng = seed::stream(seed, stream, 0);
+    let plan = DemoPlan {
+        starts: &starts,
+        horizon,
+        random_action_prob: variant.suboptimal,
+        expert: choices.expert,
+    };
+    Task::sample(mdp, w_star, plan, soft_vi, &mut rng).map_err(task_error)
 }

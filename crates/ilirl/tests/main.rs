@@ -6,6 +6,7 @@
 
 mod cli;
 mod common;
+mod custom_mdp;
 mod demo;
 mod determinism;
 mod discretise;

@@ -128,3 +128,111 @@ fn spec_errors_exit_2_naming_the_file_the_key_and_the_line() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("/nonexistent/spec.toml"));
 }
+
+/// Final feature-error means of a summary JSON, per experiment and strategy.
+fn feature_means(summary: &Path) -> Vec<(String, String, f64)> {
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
+    let mut out = Vec::new();
+    for e in v["experiments"].as_array().unwrap() {
+        for st in e["strategies"].as_array().unwrap() {
+            out.push((
+                e["env"].as_str().unwrap().to_string(),
+                st["strategy"].as_str().unwrap().to_string(),
+                st["final_feature_error_mean"].as_f64().unwrap(),
+            ));
+        }
+    }
+    out
+}
+
+#[test]
+fn paper_under_a_specs_choices_is_the_sweeps_cell_and_merges_from_shards() {
+    let dir = tempdir().unwrap();
+    let choices = "normalise = \"discount\"\nexpert = \"soft\"\noptimizer = \"adam\"\n\
+                   learner_start = \"global\"\nfeatures = \"onehot\"\n";
+    let spec = dir.path().join("choices.toml");
+    std::fs::write(&spec, choices).unwrap();
+    let paper = dir.path().join("paper.json");
+    let out = ilirl(&[
+        "paper",
+        "--seeds",
+        "3",
+        "--envs",
+        "grid1,hanoi",
+        "--spec",
+        s(&spec),
+        "--summary",
+        s(&paper),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("Fit to the paper's tables"));
+    // The same choices as a sweep over grid1 (features = onehot) and hanoi (its own
+    // features): the same numbers, cell by cell.
+    let sweep_spec = dir.path().join("sweep.toml");
+    let strategies = "strategies = [\"random\", \"r-cirl\", \"p-cirl\", \"anti-r\", \"anti-p\", \
+                      \"batch\", \"spirl-0.01\", \"spirl-0.1\", \"spirl-1\"]\nseeds = 3\n";
+    for (env, features) in [("grid1", "features = \"onehot\"\n"), ("hanoi", "")] {
+        let text = format!(
+            "{strategies}env = \"{env}\"\n{features}{}",
+            choices.replace("features = \"onehot\"\n", "")
+        );
+        std::fs::write(&sweep_spec, text).unwrap();
+        let atlas = dir.path().join("atlas.json");
+        let out = ilirl(&["sweep", s(&sweep_spec), "--summary", s(&atlas)]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let a: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&atlas).unwrap()).unwrap();
+        for (e, strategy, mean) in feature_means(&paper).iter().filter(|(e, _, _)| e == env) {
+            let cell = &a["cells"][0]["results"][strategy]["final_feature_error_mean"];
+            assert_eq!(cell.as_f64(), Some(*mean), "{e} {strategy}");
+        }
+    }
+    // Sharded and merged: the parts carry the choices.
+    let mut parts = Vec::new();
+    for k in 0..2 {
+        let part = dir.path().join(format!("part{k}.json"));
+        let shard = format!("{k}/2");
+        let out = ilirl(&[
+            "paper",
+            "--seeds",
+            "3",
+            "--envs",
+            "grid1,hanoi",
+            "--spec",
+            s(&spec),
+            "--shard",
+            &shard,
+            "--summary",
+            s(&part),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        parts.push(part);
+    }
+    let merged = dir.path().join("merged.json");
+    let out = ilirl(&["merge", s(&parts[0]), s(&parts[1]), "--summary", s(&merged)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(
+        std::fs::read(&merged).unwrap(),
+        std::fs::read(&paper).unwrap()
+    );
+}
+
+#[test]
+fn paper_refuses_a_spec_that_sweeps_or_sets_the_tables_own_settings() {
+    let dir = tempdir().unwrap();
+    let spec = dir.path().join("bad.toml");
+    for (text, needle) in [
+        ("[axes]\noptimizer = [\"sgd\", \"adam\"]\n", "sweeps"),
+        ("env = \"grid2\"\n", "env"),
+        ("suboptimal = 0.1\n", "suboptimal"),
+        ("optimizer = \"adamw\"\n", "line 1"),
+    ] {
+        std::fs::write(&spec, text).unwrap();
+        let out = ilirl(&["paper", "--seeds", "2", "--spec", s(&spec)]);
+        assert_eq!(out.status.code(), Some(2), "{text:?}: {}", stderr(&out));
+        let e = stderr(&out);
+        assert!(e.contains("bad.toml") && e.contains(needle), "{text:?}: {e}");
+        assert!(!e.contains("training runs"), "{text:?}: {e}");
+    }
+}

@@ -22,7 +22,10 @@ use ilirl_record::log::blueprint;
 /// Example: ilirl experiment --env grid1 --strategies random,r-cirl,p-cirl,spirl-0.01,batch --seeds 200 --summary out/grid1.json
 #[derive(Debug, Args)]
 pub struct ExperimentArgs {
-    /// grid1, grid2, grid3 or hanoi.
+    /// grid1, grid2, grid3, hanoi, or an MDP JSON file (a path ending in .json, the format of
+    /// `ilirl mdp export`; it must have true_weights; its demonstrations are used when it has
+    /// them, else they are sampled from the hard-optimal policy of true_weights, one from each
+    /// state of positive start probability).
     #[arg(long, default_value = "grid1")]
     env: String,
     /// Comma-separated: random, r-cirl, p-cirl, anti-r, anti-p, omniscient, batch, spirl-<lambda step>.
@@ -81,6 +84,7 @@ impl ExperimentArgs {
             tol: self.tol,
             learner_start: self.learner_start,
             keep_weights,
+            choices: String::new(),
         };
         let whole = params.clone().check()?;
         let pool = Pool::new(self.threads)?;

@@ -36,9 +36,14 @@ pub struct PaperArgs {
     /// Random transitions in the Monte-Carlo experiment, a probability in [0, 1].
     #[arg(long, default_value_t = 0.2)]
     mc_slip: f64,
-    /// minibatch or global: see `ilirl experiment --help`.
-    #[arg(long, default_value = "minibatch", value_parser = parse_learner_start)]
+    /// minibatch or global: see `ilirl experiment --help`. The default, global, and
+    /// --normalise discount are chosen by the sweep specs/paper-open-choices.toml (README).
+    #[arg(long, default_value = "global", value_parser = parse_learner_start)]
     learner_start: LearnerStart,
+    /// none or discount: feature expectations times (1 - gamma) in the gradient and the
+    /// errors (discount, the default: the paper's tables' scale) or raw (none).
+    #[arg(long, default_value = crate::experiment::paper::DEFAULT_NORMALISE, value_parser = ["none", "discount"])]
+    normalise: String,
     /// Only these environments (comma-separated, of grid1, grid2, grid3, hanoi; default all).
     #[arg(long, value_delimiter = ',')]
     envs: Vec<String>,
@@ -55,6 +60,13 @@ pub struct PaperArgs {
     /// Write a Rerun recording of every experiment here (.rrd), one tab per experiment.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Take the choices the paper leaves open from an experiment spec (a TOML file with single
+    /// values and no axes, e.g. specs/paper-best-fit.toml): normalise, error_scale, expert,
+    /// optimizer, features (gridworlds only), w_star_scale, w0_range, horizon, demos, and
+    /// learner_start (over the flag). The run stays the command line's (--seeds, --seed; the
+    /// tables' strategies); env, suboptimal, slip and mc_rollouts are the tables' own.
+    #[arg(long)]
+    spec: Option<PathBuf>,
     /// Run only shard K of N of the seeds (0 <= K < N; shard K runs seed indices
     /// floor(K S / N) .. floor((K+1) S / N) - 1 of S); --summary then writes a part for
     /// `ilirl merge` instead of the summary, and no tables are printed.
@@ -71,11 +83,13 @@ impl Default for PaperArgs {
             mc_rollouts: p.mc_rollouts,
             mc_slip: p.mc_slip,
             learner_start: p.learner_start,
+            normalise: crate::experiment::paper::DEFAULT_NORMALISE.to_string(),
             envs: Vec::new(),
             tol: p.tol,
             threads: None,
             summary: None,
             out: None,
+            spec: None,
             shard: None,
         }
     }
@@ -92,14 +106,20 @@ impl PaperArgs {
 
     pub fn run(self) -> anyhow::Result<()> {
         self.check()?;
+        let flags = vec![("normalise".to_string(), toml::Value::from(self.normalise.clone()))];
+        let (learner_start, choices) = match &self.spec {
+            Some(path) => spec_choices(path, self.learner_start, flags)?,
+            None => (self.learner_start, flags),
+        };
         let params = PaperParams {
             seeds: self.seeds,
             seed: self.seed,
             mc_rollouts: self.mc_rollouts,
             mc_slip: self.mc_slip,
-            learner_start: self.learner_start,
+            learner_start,
             envs: self.envs,
             tol: self.tol,
+            choices,
         };
         let keep_weights = self.out.is_some();
         let unchecked: Vec<ExperimentParams> = params
@@ -216,6 +236,43 @@ impl PaperArgs {
         super::check_threads(self.threads)?;
         Ok(())
     }
+}
+
+/// The choices of the spec at `path` for the paper's tables over the flags' `choices`, and the
+/// learner start (the spec's if it sets one, else `flag`).
+fn spec_choices(
+    path: &Path,
+    flag: LearnerStart,
+    mut choices: Vec<(String, toml::Value)>,
+) -> anyhow::Result<(LearnerStart, Vec<(String, toml::Value)>)> {
+    let spec = crate::experiment::spec::read(path)?;
+    if !spec.axes.is_empty() {
+        let names: Vec<&str> = spec.axes.iter().map(|(a, _)| a.as_str()).collect();
+        anyhow::bail!(
+            "{}: --spec takes single choices, but the spec sweeps {names:?} ({} cells); \
+             run it with `ilirl sweep`, or set one value per choice",
+            path.display(),
+            spec.cells.len()
+        );
+    }
+    let mut learner_start = flag;
+    for (axis, value) in spec.set {
+        match axis.as_str() {
+            "env" | "suboptimal" | "slip" | "mc_rollouts" => anyhow::bail!(
+                "{}: {axis} is set by the paper's tables themselves (every environment, \
+                 Tables 5-6's random actions, the Monte-Carlo figures); remove it",
+                path.display()
+            ),
+            "learner_start" => {
+                learner_start = spec.cells.first().map_or(flag, |c| c.learner_start);
+            }
+            _ => {
+                choices.retain(|(a, _)| *a != axis);
+                choices.push((axis, value));
+            }
+        }
+    }
+    Ok((learner_start, choices))
 }
 
 /// What the paper run's outputs (tables, recording, summary) need besides the results: shared

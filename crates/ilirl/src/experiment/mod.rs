@@ -4,6 +4,7 @@
 
 pub mod claims;
 pub mod paper;
+pub mod paper_fit;
 pub mod rerun_log;
 pub mod run;
 pub mod shard;

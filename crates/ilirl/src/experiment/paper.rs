@@ -4,6 +4,7 @@
 
 use std::fmt::Write as _;
 
+use super::paper_fit::{self, PaperFit};
 use super::run::{ExperimentParams, ExperimentResult};
 use super::summary::{ExperimentSummary, StrategySummary};
 use ilirl_core::teach::LearnerStart;
@@ -25,7 +26,22 @@ pub struct PaperParams {
     pub tol: f64,
     /// Restrict to these environments (all when empty); the grid3 variants need grid3.
     pub envs: Vec<String>,
+    /// The choices the paper leaves open, as a spec's single values (`normalise`, `expert`,
+    /// `optimizer`, ...; see [`super::spec`]); empty for the defaults. `features` applies to
+    /// the gridworlds only (Hanoi has its own).
+    pub choices: Vec<(String, toml::Value)>,
 }
+
+/// The paper run's default reading of the learner's feature expectation: from every
+/// demonstration's start (Algorithm 1 as written). Chosen with [`DEFAULT_NORMALISE`] by the
+/// sweep `specs/paper-open-choices.toml` (README, "Which claims reproduce"): of its 32
+/// configurations over the four environments, global + discount reproduces the most of the
+/// paper's orderings (27 of 42) with the paper's own optimiser.
+pub const DEFAULT_LEARNER_START: LearnerStart = LearnerStart::Global;
+
+/// The paper run's default normalisation: feature expectations times (1 - gamma), in the
+/// gradient and the errors, which puts the errors on the scale of the paper's tables.
+pub const DEFAULT_NORMALISE: &str = "discount";
 
 impl Default for PaperParams {
     fn default() -> Self {
@@ -34,9 +50,10 @@ impl Default for PaperParams {
             seed: 0,
             mc_rollouts: 20,
             mc_slip: 0.2,
-            learner_start: LearnerStart::default(),
+            learner_start: DEFAULT_LEARNER_START,
             tol: super::run::DEFAULT_TOL,
             envs: Vec::new(),
+            choices: vec![("normalise".into(), DEFAULT_NORMALISE.into())],
         }
     }
 }
@@ -50,7 +67,17 @@ impl PaperParams {
             .chain(&SPIRL_STRATEGIES)
             .map(|s| s.to_string())
             .collect();
+        let choices_for = |env: &str| {
+            let kept: Vec<(String, toml::Value)> = self
+                .choices
+                .iter()
+                .filter(|(a, _)| env != "hanoi" || a != "features")
+                .cloned()
+                .collect();
+            super::spec::choices_text(&kept)
+        };
         let base = |env: &str| ExperimentParams {
+            choices: choices_for(env),
             strategies: strategies.clone(),
             seeds: self.seeds,
             seed: self.seed,
@@ -260,6 +287,29 @@ pub fn render_tables(summaries: &[ExperimentSummary]) -> String {
         &SPIRL_STRATEGIES,
         Metric::Feature,
     );
+    let fits: Vec<PaperFit> = summaries.iter().filter_map(paper_fit::fit).collect();
+    if let Some(f) = PaperFit::combine(&fits) {
+        let skipped = if f.skipped_values > 0 {
+            format!(
+                " ({} more left out: our mean is not > 0)",
+                f.skipped_values
+            )
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            out,
+            "### Fit to the paper's tables\n\nMean |ln(ours / paper)| over {} published values \
+             of Tables 1-6 (read in units of 1e-2){skipped}: {:.2}; ours are x{:.2} the paper's \
+             (geometric mean); {} of the paper's {} orderings reproduced (pairs of strategies \
+             within a published row).\n",
+            f.published_values,
+            f.mean_abs_log_ratio,
+            f.mean_log_ratio.exp(),
+            f.orderings_reproduced,
+            f.orderings
+        );
+    }
     out
 }
 

@@ -9,7 +9,10 @@ use ilirl_record::{ExperimentRecord, Recorder, StrategyRecord};
 /// The entity prefix and tab label of an experiment: `grid1`, `grid3-sub10`, `grid3-mc`...
 pub fn prefix_and_label(e: &Experiment) -> (String, String) {
     let mut prefix = e.env.name().to_string();
-    let mut label = e.env.label().to_string();
+    let mut label = match &e.env_file {
+        Some(path) => format!("MDP file {}", path.display()),
+        None => e.env.label().to_string(),
+    };
     if e.variant.suboptimal > 0.0 {
         prefix.push_str(&format!("-sub{:.0}", e.variant.suboptimal * 100.0));
         label.push_str(&format!(

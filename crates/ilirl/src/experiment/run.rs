@@ -4,7 +4,10 @@
 use anyhow::{Context, bail};
 use rayon::prelude::*;
 
-use ilirl_core::env::{Choices, EnvName, Variant, build_task_with};
+use std::path::{Path, PathBuf};
+
+use ilirl_core::env::{Choices, CustomMdp, EnvName, Variant, build_custom_task, build_task_with};
+use ilirl_io::mdp_json;
 use ilirl_core::irl::{LearningRate, SoftVi, SoftViParams};
 use ilirl_core::seed;
 use ilirl_core::teach::train::MAX_MC_ROLLOUTS;
@@ -36,6 +39,10 @@ pub struct ExperimentParams {
     pub learner_start: LearnerStart,
     /// Keep every w_t of seed index 0 (for recordings of the learned reward).
     pub keep_weights: bool,
+    /// Further choices as spec text (`normalise = "discount"`, one per line, the keys of
+    /// [`super::spec::AXES`] but env, learner_start, suboptimal, slip and mc_rollouts, which
+    /// are fields here); empty for the defaults.
+    pub choices: String,
 }
 
 impl ExperimentParams {
@@ -52,11 +59,19 @@ impl ExperimentParams {
             tol: DEFAULT_TOL,
             learner_start: LearnerStart::default(),
             keep_weights: false,
+            choices: String::new(),
         }
     }
 
-    /// Validate everything before any work starts.
+    /// Validate everything before any work starts. `env` is grid1, grid2, grid3, hanoi or
+    /// the path of an MDP JSON file (a name ending in `.json`).
     pub fn check(self) -> anyhow::Result<Experiment> {
+        if is_mdp_file(&self.env) {
+            let path = PathBuf::from(&self.env);
+            let mut e = self.check_for(EnvName::Custom)?;
+            e.env_file = Some(path);
+            return Ok(e);
+        }
         let env = EnvName::parse(&self.env)?;
         self.check_for(env)
     }
@@ -97,8 +112,14 @@ impl ExperimentParams {
         }
         .check()
         .context("--tol")?;
-        check_results_memory(expected_demos(env), self.seeds, strategies.len())?;
-        Ok(Experiment {
+        let cell = if self.choices.is_empty() {
+            None
+        } else {
+            Some(choices_cell(&self.choices)?)
+        };
+        let choices = cell.as_ref().map_or_else(Choices::default, |c| c.choices);
+        check_results_memory(expected_demos(env, &choices), self.seeds, strategies.len())?;
+        let mut experiment = Experiment {
             env,
             variant: Variant {
                 suboptimal: self.suboptimal,
@@ -107,6 +128,7 @@ impl ExperimentParams {
             strategies,
             seeds: self.seeds,
             seed_range: 0..self.seeds,
+            env_file: None,
             choices: Choices::default(),
             w0_range: ilirl_core::teach::DEFAULT_W0_RANGE,
             seed: self.seed,
@@ -118,18 +140,84 @@ impl ExperimentParams {
                 keep_weights: self.keep_weights,
                 ..TrainConfig::default()
             },
-        })
+        };
+        if let Some(cell) = &cell {
+            apply_cell(&mut experiment, cell);
+        }
+        Ok(experiment)
     }
 }
 
-/// Demonstrations a task of `env` has, for the results-memory estimate before it is built (the
-/// robot's come from recordings: 1000 is assumed, and [`run_on_task`] checks the real count).
-fn expected_demos(env: EnvName) -> usize {
-    match env {
-        EnvName::Hanoi => ilirl_core::mdp::hanoi::N_STATES,
-        EnvName::Robot => 1000,
-        _ => ilirl_core::mdp::grid::demo_starts().len(),
+/// The cell of an [`ExperimentParams::choices`] text, refusing the keys that are fields.
+fn choices_cell(text: &str) -> anyhow::Result<super::spec::Cell> {
+    let spec = super::spec::parse(text).map_err(|e| anyhow::anyhow!("choices: {e}"))?;
+    for (axis, _) in &spec.set {
+        if ["env", "learner_start", "suboptimal", "slip", "mc_rollouts"].contains(&axis.as_str())
+        {
+            bail!("choices: {axis} is a setting of its own here, not a choice");
+        }
     }
+    let cell = super::spec::single_cell(text).map_err(|e| anyhow::anyhow!("choices: {e}"))?;
+    cell.optimizer.check().context("choices: optimizer")?;
+    Ok(cell)
+}
+
+/// Set the task and training choices of `cell` (features, expert, ||w*||_1, horizon,
+/// demonstrations; w0 range; optimiser, normalisation, error scale) on `e`.
+pub fn apply_cell(e: &mut Experiment, cell: &super::spec::Cell) {
+    e.choices = cell.choices;
+    e.w0_range = cell.w0_range;
+    e.train.rate = cell.optimizer;
+    e.train.normalise = cell.normalise;
+    e.train.error_scale = cell.error_scale;
+}
+
+/// Whether an `env` names an MDP JSON file rather than a built-in environment.
+pub fn is_mdp_file(env: &str) -> bool {
+    env.ends_with(".json")
+}
+
+/// Demonstrations a task of `env` has, for the results-memory estimate before it is built (the
+/// robot's and a file's are not known yet: 1000 is assumed, and [`run_on_task`] checks the
+/// real count).
+fn expected_demos(env: EnvName, choices: &Choices) -> usize {
+    use ilirl_core::env::DemoStarts;
+    match (env, choices.demos) {
+        (EnvName::Robot | EnvName::Custom, _) => 1000,
+        (_, DemoStarts::Lattice { count } | DemoStarts::Random { count }) => count,
+        (EnvName::Hanoi, DemoStarts::Standard) => ilirl_core::mdp::hanoi::N_STATES,
+        (_, DemoStarts::Standard) => ilirl_core::mdp::grid::demo_starts().len(),
+    }
+}
+
+/// Read the MDP JSON file at `path` as a custom task's MDP; errors name the file.
+pub fn read_custom_mdp(path: &Path) -> anyhow::Result<CustomMdp> {
+    let file = std::fs::File::open(path)
+        .with_context(|| format!("cannot open MDP file {}", path.display()))?;
+    let len = file
+        .metadata()
+        .with_context(|| format!("cannot read MDP file {}", path.display()))?
+        .len();
+    let budget = mdp_json::MemoryBudget::default();
+    mdp_json::check_text_len(len, budget).with_context(|| path.display().to_string())?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read MDP file {}", path.display()))?;
+    let parsed = mdp_json::parse_with_budget(&text, budget)
+        .with_context(|| format!("{}: not a usable MDP file", path.display()))?;
+    let Some(true_weights) = parsed.true_weights else {
+        bail!(
+            "{}: the file has no true_weights; the teachers R-CIRL, P-CIRL, anti-R, anti-P and \
+             omniscient rank demonstrations by w*, and the reward error (reported for every \
+             strategy) is measured under it: add \"true_weights\": [d numbers]",
+            path.display()
+        );
+    };
+    Ok(CustomMdp {
+        mdp: parsed.mdp,
+        horizon: parsed.horizon,
+        true_weights,
+        demonstrations: parsed.demonstrations,
+    })
 }
 
 /// Bytes of results (the per-seed histories) of `seeds` training runs for each of
@@ -174,6 +262,8 @@ pub struct Experiment {
     pub seeds: usize,
     /// The seed indices this run trains (all of `0..seeds` unless it is a shard).
     pub seed_range: std::ops::Range<usize>,
+    /// The MDP JSON file of an [`EnvName::Custom`] experiment.
+    pub env_file: Option<PathBuf>,
     /// The task's choices the paper leaves open (features, expert, ||w*||_1, horizon,
     /// demonstrations; default: the paper run's).
     pub choices: Choices,
@@ -187,6 +277,31 @@ impl Experiment {
     pub fn soft_vi(&self) -> SoftVi {
         self.train.soft_vi
     }
+    /// The environment as results name it: grid1, grid2, grid3, hanoi, robot, or the MDP
+    /// file's path.
+    pub fn env_label(&self) -> String {
+        match &self.env_file {
+            Some(path) => path.display().to_string(),
+            None => self.env.name().to_string(),
+        }
+    }
+    /// Build this experiment's task (a file's is read and checked first; errors name it).
+    pub fn build_task(&self) -> anyhow::Result<Task> {
+        match &self.env_file {
+            Some(path) => {
+                let custom = read_custom_mdp(path)?;
+                build_custom_task(custom, self.variant, &self.choices, self.soft_vi(), self.seed)
+                    .with_context(|| format!("{}: cannot build the task", path.display()))
+            }
+            None => Ok(build_task_with(
+                self.env,
+                self.variant,
+                &self.choices,
+                self.soft_vi(),
+                self.seed,
+            )?),
+        }
+    }
     /// Training runs this experiment makes.
     pub fn n_runs(&self) -> usize {
         self.seed_range.len().saturating_mul(self.strategies.len())
@@ -195,7 +310,7 @@ impl Experiment {
     /// have 1000 demonstrations).
     pub fn results_bytes(&self) -> u64 {
         results_bytes(
-            expected_demos(self.env),
+            expected_demos(self.env, &self.choices),
             self.seed_range.len(),
             self.strategies.len(),
         )
@@ -227,13 +342,7 @@ pub use ilirl_core::teach::{initial_weights, initial_weights_in};
 
 /// Run an experiment; `tick` is called once per finished training run (from worker threads).
 pub fn run(experiment: &Experiment, tick: &(dyn Fn() + Sync)) -> anyhow::Result<ExperimentResult> {
-    let task = build_task_with(
-        experiment.env,
-        experiment.variant,
-        &experiment.choices,
-        experiment.soft_vi(),
-        experiment.seed,
-    )?;
+    let task = experiment.build_task()?;
     run_on_task(experiment, task, tick)
 }
 
@@ -272,7 +381,7 @@ pub fn run_on_task(
                 format!(
                     "{} on {}, seed index {i}",
                     strategy.name(),
-                    experiment.env.name()
+                    experiment.env_label()
                 )
             });
             tick();

@@ -21,7 +21,6 @@ use anyhow::{Context, bail};
 use serde::{Deserialize, Serialize};
 
 use super::run::{Experiment, ExperimentParams, ExperimentResult, StrategyRuns};
-use ilirl_core::env::build_task;
 use ilirl_core::teach::{History, LearnerStart, Strategy};
 
 /// The format tag of a part file.
@@ -114,6 +113,9 @@ pub struct PartParams {
     pub tol: f64,
     /// `minibatch` or `global`.
     pub learner_start: String,
+    /// Further choices as spec text ([`ExperimentParams::choices`]); absent for the defaults.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub choices: String,
 }
 
 impl PartParams {
@@ -126,6 +128,7 @@ impl PartParams {
             mc_rollouts: p.mc_rollouts,
             tol: p.tol,
             learner_start: learner_start_name(p.learner_start).to_string(),
+            choices: p.choices.clone(),
         }
     }
 
@@ -146,6 +149,7 @@ impl PartParams {
             tol: self.tol,
             learner_start,
             keep_weights: f.keep_weights,
+            choices: self.choices.clone(),
         })
     }
 }
@@ -492,12 +496,7 @@ fn rebuild(f: &Fingerprint, parts: Vec<Part>) -> anyhow::Result<Vec<ExperimentRe
         .zip(per_experiment)
         .map(|(p, histories)| {
             let experiment = p.to_params(f)?.check()?;
-            let task = build_task(
-                experiment.env,
-                experiment.variant,
-                experiment.soft_vi(),
-                experiment.seed,
-            )?;
+            let task = experiment.build_task()?;
             let runs = experiment
                 .strategies
                 .iter()

@@ -15,7 +15,8 @@
 //! ```
 //!
 //! Every choice (the axis names of [`AXES`]) takes the values its [`Axis::parse`] accepts:
-//! `env` grid1 | grid2 | grid3 | hanoi; `learner_start` minibatch | global; `normalise` none |
+//! `env` grid1 | grid2 | grid3 | hanoi | "path/to/mdp.json" (an MDP JSON file, relative to the
+//! spec's directory); `learner_start` minibatch | global; `normalise` none |
 //! discount; `error_scale` a number > 0; `expert` hard | soft; `features` rbf16 | onehot |
 //! blocks16; `w_star_scale` a number > 0 (||w*||_1); `w0_range` a number a > 0 (w0 ~
 //! U[-a, a]^d); `horizon` an integer or "inf"; `demos` "standard" | "lattice-K" | "random-K"
@@ -23,6 +24,18 @@
 //! "adagrad-ETA" | "adam" | "adam-ETA"; `suboptimal` and `slip` probabilities in [0, 1];
 //! `mc_rollouts` a positive integer or "exact". Unknown keys, bad values and empty axes are
 //! errors naming the file, the key and the line, before any work.
+//!
+//! `[[also]]` tables add more products of their own axes (over the same top-level values), for
+//! choices that apply to some cells only, e.g. `features` on the gridworlds:
+//!
+//! ```toml
+//! [[also]]
+//! env = ["grid1"]
+//! features = ["onehot"]
+//! ```
+//!
+//! Every cell is then named by every axis swept anywhere (a block that does not sweep one
+//! shows its top-level value or the default); a cell made twice is an error.
 
 use std::path::Path;
 
@@ -59,7 +72,9 @@ pub const ADAGRAD_ETA: f64 = 0.5;
 /// One cell's settings: every choice, defaults = the paper run's.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cell {
-    pub env: EnvName,
+    /// grid1, grid2, grid3, hanoi or an MDP JSON file's path ([`read`] resolves a relative
+    /// path against the spec's directory).
+    pub env: String,
     pub learner_start: LearnerStart,
     pub normalise: Normalise,
     pub error_scale: f64,
@@ -76,7 +91,7 @@ pub struct Cell {
 impl Default for Cell {
     fn default() -> Self {
         Cell {
-            env: EnvName::Grid1,
+            env: EnvName::Grid1.name().to_string(),
             learner_start: LearnerStart::default(),
             normalise: Normalise::default(),
             error_scale: 1.0,
@@ -92,6 +107,14 @@ impl Default for Cell {
 }
 
 impl Cell {
+    /// The environment as the spec wrote it (an MDP file's path before it is resolved).
+    pub fn env_label(&self) -> &str {
+        self.labels
+            .iter()
+            .find(|(a, _)| a == "env")
+            .map_or(self.env.as_str(), |(_, v)| v.as_str())
+    }
+
     /// `env=hanoi expert=soft` (the swept axes only).
     pub fn name(&self) -> String {
         self.labels
@@ -105,7 +128,8 @@ impl Cell {
 /// One value of one axis, parsed.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Axis {
-    Env(EnvName),
+    /// A built-in environment's name or an MDP JSON file's path.
+    Env(String),
     LearnerStart(LearnerStart),
     Normalise(Normalise),
     ErrorScale(f64),
@@ -168,10 +192,18 @@ impl Axis {
     /// Parse one value of axis `axis`.
     pub fn parse(axis: &str, v: &toml::Value) -> Result<Axis, String> {
         Ok(match axis {
-            "env" => Axis::Env(
-                EnvName::parse(text(v, "grid1, grid2, grid3 or hanoi")?)
-                    .map_err(|e| e.to_string())?,
-            ),
+            "env" => {
+                let s = text(v, "grid1, grid2, grid3, hanoi or an MDP file.json")?;
+                if !crate::experiment::run::is_mdp_file(s) {
+                    EnvName::parse(s).map_err(|_| {
+                        format!(
+                            "{s:?}: expected grid1, grid2, grid3, hanoi or the path of an MDP \
+                             JSON file (ending in .json)"
+                        )
+                    })?;
+                }
+                Axis::Env(s.to_string())
+            }
             "learner_start" => Axis::LearnerStart(match text(v, "minibatch or global")? {
                 "minibatch" => LearnerStart::Minibatch,
                 "global" => LearnerStart::Global,
@@ -255,7 +287,7 @@ impl Axis {
 
     fn apply(&self, cell: &mut Cell) {
         match *self {
-            Axis::Env(e) => cell.env = e,
+            Axis::Env(ref e) => cell.env = e.clone(),
             Axis::LearnerStart(s) => cell.learner_start = s,
             Axis::Normalise(n) => cell.normalise = n,
             Axis::ErrorScale(x) => cell.error_scale = x,
@@ -281,7 +313,27 @@ pub struct SweepSpec {
     pub strategies: Vec<String>,
     /// The swept axes with their values' labels, in [`AXES`] order.
     pub axes: Vec<(String, Vec<String>)>,
+    /// The choices set as single values at the top, in [`AXES`] order.
+    pub set: Vec<(String, toml::Value)>,
     pub cells: Vec<Cell>,
+}
+
+/// Single choices as spec text (`normalise = "discount"`, one per line): how parts and
+/// experiment settings carry them ([`single_cell`] reads it back).
+pub fn choices_text(set: &[(String, toml::Value)]) -> String {
+    set.iter().map(|(a, v)| format!("{a} = {v}\n")).collect()
+}
+
+/// The one cell of a spec text with no axes (e.g. [`choices_text`]'s).
+pub fn single_cell(text: &str) -> Result<Cell, String> {
+    let spec = parse(text)?;
+    match spec.cells.as_slice() {
+        [cell] if spec.axes.is_empty() => Ok(cell.clone()),
+        _ => Err(format!(
+            "expected single choices, got axes making {} cells",
+            spec.cells.len()
+        )),
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -305,6 +357,7 @@ struct RawSpec {
     slip: Option<toml::Spanned<toml::Value>>,
     mc_rollouts: Option<toml::Spanned<toml::Value>>,
     axes: Option<toml::Table>,
+    also: Option<Vec<toml::Table>>,
 }
 
 impl RawSpec {
@@ -351,7 +404,15 @@ fn label(v: &toml::Value) -> String {
 pub fn read(path: &Path) -> anyhow::Result<SweepSpec> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read spec {}", path.display()))?;
-    parse(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+    let mut spec = parse(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    // An MDP file's relative path is relative to the spec, so specs travel with their files.
+    let dir = path.parent().unwrap_or(Path::new(""));
+    for cell in &mut spec.cells {
+        if crate::experiment::run::is_mdp_file(&cell.env) && Path::new(&cell.env).is_relative() {
+            cell.env = dir.join(&cell.env).display().to_string();
+        }
+    }
+    Ok(spec)
 }
 
 /// Parse and check a spec's text; errors name the key and the line.
@@ -414,58 +475,178 @@ pub fn parse(text: &str) -> Result<SweepSpec, String> {
             parsed.apply(&mut base);
         }
     }
-    let table = raw.axes.clone().unwrap_or_default();
+    let mut blocks: Vec<(toml::Table, &str, usize)> = Vec::new();
+    if let Some(t) = &raw.axes {
+        let offset = text.find("[axes]").unwrap_or(0);
+        blocks.push((t.clone(), "[axes]", offset));
+    }
+    // Each [[also]] block's keys are looked up from its own header on.
+    let mut from = 0;
+    for t in raw.also.iter().flatten() {
+        let offset = text[from..].find("[[also]]").map_or(from, |k| from + k);
+        from = offset + 1;
+        blocks.push((t.clone(), "[[also]]", offset));
+    }
+    if blocks.is_empty() {
+        blocks.push((toml::Table::new(), "[axes]", 0));
+    }
+    let mut block_cells: Vec<(Swept, Vec<Cell>)> = Vec::new();
+    for (table, section, offset) in &blocks {
+        block_cells.push(product(text, &raw, &base, table, section, *offset)?);
+    }
+    // The axes swept anywhere, in AXES order, each with its values in order of appearance.
+    let mut axes: Vec<(String, Vec<String>)> = Vec::new();
+    for axis in AXES {
+        let mut values: Vec<String> = Vec::new();
+        for (swept, _) in &block_cells {
+            for (_, vs) in swept.iter().filter(|(a, _)| a == axis) {
+                for (_, l) in vs {
+                    if !values.contains(l) {
+                        values.push(l.clone());
+                    }
+                }
+            }
+        }
+        if !values.is_empty() {
+            axes.push((axis.to_string(), values));
+        }
+    }
+    let mut cells: Vec<Cell> = Vec::new();
+    for (_, block) in block_cells {
+        for mut c in block {
+            // Name every cell by every swept axis; a block that does not sweep one shows the
+            // value it has (the top-level one, or the default).
+            c.labels = axes
+                .iter()
+                .map(|(a, _)| {
+                    let v = c
+                        .labels
+                        .iter()
+                        .find(|(x, _)| x == a)
+                        .map_or_else(|| base_label(&raw, a), |(_, v)| v.clone());
+                    (a.clone(), v)
+                })
+                .collect();
+            if let Some(twin) = cells.iter().find(|x| x.labels == c.labels) {
+                return Err(format!(
+                    "the cell {} is made twice (by [axes] and an [[also]] block, or two blocks); \
+                     sweep it once",
+                    twin.name()
+                ));
+            }
+            cells.push(c);
+        }
+    }
+    const MAX_CELLS: usize = 10_000;
+    if cells.len() > MAX_CELLS {
+        return Err(format!(
+            "the axes make {} cells, more than {MAX_CELLS}; sweep fewer values",
+            cells.len()
+        ));
+    }
+    let set = AXES
+        .iter()
+        .filter_map(|a| raw.single(a).map(|v| (a.to_string(), v.get_ref().clone())))
+        .collect();
+    Ok(SweepSpec {
+        seeds,
+        seed,
+        strategies,
+        axes,
+        set,
+        cells,
+    })
+}
+
+/// The label of a choice a block does not sweep: the top-level value as written, else the
+/// default's name.
+fn base_label(raw: &RawSpec, axis: &str) -> String {
+    match raw.single(axis) {
+        Some(v) => label(v.get_ref()),
+        None => default_label(axis).to_string(),
+    }
+}
+
+/// How a default choice is shown in cell names.
+pub fn default_label(axis: &str) -> &'static str {
+    match axis {
+        "env" => "grid1",
+        "learner_start" => "minibatch",
+        "normalise" => "none",
+        "expert" => "hard",
+        "optimizer" => "sgd",
+        "features" => "rbf16",
+        "w_star_scale" | "horizon" => "default",
+        "w0_range" | "error_scale" => "1",
+        "demos" => "standard",
+        "suboptimal" | "slip" => "0",
+        "mc_rollouts" => "exact",
+        _ => "?",
+    }
+}
+
+type Swept = Vec<(String, Vec<(Axis, String)>)>;
+
+/// One block's axes (`[axes]` or an `[[also]]` table starting at byte `offset` of `text`)
+/// parsed, and the Cartesian product of their values applied to `base`, in [`AXES`] order.
+fn product(
+    text: &str,
+    raw: &RawSpec,
+    base: &Cell,
+    table: &toml::Table,
+    section: &str,
+    offset: usize,
+) -> Result<(Swept, Vec<Cell>), String> {
     // Axis values with their lines: the table's values carry no spans, so find each key's
-    // line in the text of the [axes] section.
-    let axes_start = text.find("[axes]").unwrap_or(0);
+    // line in the text from the block's header on.
     let key_line = |key: &str| {
-        text[axes_start..]
+        text[offset..]
             .lines()
             .position(|l| {
                 l.trim_start()
                     .strip_prefix(key)
                     .is_some_and(|r| r.trim_start().starts_with('='))
             })
-            .map_or(line_of(text, axes_start), |k| line_of(text, axes_start) + k)
+            .map_or(line_of(text, offset), |k| line_of(text, offset) + k)
     };
     for key in table.keys() {
         if !AXES.contains(&key.as_str()) {
             return Err(format!(
-                "line {}: [axes] {key}: unknown axis; the axes are {}",
+                "line {}: {section} {key}: unknown axis; the axes are {}",
                 key_line(key),
                 AXES.join(", ")
             ));
         }
         if raw.single(key).is_some() {
             return Err(format!(
-                "line {}: [axes] {key}: also set as a single value at the top; keep one",
+                "line {}: {section} {key}: also set as a single value at the top; keep one",
                 key_line(key)
             ));
         }
     }
-    let mut swept: Vec<(String, Vec<(Axis, String)>)> = Vec::new();
+    let mut swept: Swept = Vec::new();
     for axis in AXES {
         let Some(v) = table.get(axis) else { continue };
         let line = key_line(axis);
         let values = v
             .as_array()
-            .ok_or_else(|| format!("line {line}: [axes] {axis}: expected a list of values"))?;
+            .ok_or_else(|| format!("line {line}: {section} {axis}: expected a list of values"))?;
         if values.is_empty() {
-            return Err(format!("line {line}: [axes] {axis}: the list is empty"));
+            return Err(format!("line {line}: {section} {axis}: the list is empty"));
         }
         let mut parsed = Vec::new();
         for value in values {
-            let a =
-                Axis::parse(axis, value).map_err(|e| format!("line {line}: [axes] {axis}: {e}"))?;
+            let a = Axis::parse(axis, value)
+                .map_err(|e| format!("line {line}: {section} {axis}: {e}"))?;
             let l = label(value);
             if parsed.iter().any(|(_, other)| *other == l) {
-                return Err(format!("line {line}: [axes] {axis}: {l} is listed twice"));
+                return Err(format!("line {line}: {section} {axis}: {l} is listed twice"));
             }
             parsed.push((a, l));
         }
         swept.push((axis.to_string(), parsed));
     }
-    let mut cells = vec![base];
+    let mut cells = vec![base.clone()];
     for (axis, values) in &swept {
         cells = cells
             .into_iter()
@@ -479,23 +660,7 @@ pub fn parse(text: &str) -> Result<SweepSpec, String> {
             })
             .collect();
     }
-    const MAX_CELLS: usize = 10_000;
-    if cells.len() > MAX_CELLS {
-        return Err(format!(
-            "the axes make {} cells, more than {MAX_CELLS}; sweep fewer values",
-            cells.len()
-        ));
-    }
-    Ok(SweepSpec {
-        seeds,
-        seed,
-        strategies,
-        axes: swept
-            .into_iter()
-            .map(|(a, vs)| (a, vs.into_iter().map(|(_, l)| l).collect()))
-            .collect(),
-        cells,
-    })
+    Ok((swept, cells))
 }
 
 /// Read a spec for `ilirl sweep`, with `bail!` on an empty sweep.
@@ -533,6 +698,44 @@ mod tests {
                 .all(|c| c.learner_start == LearnerStart::Global)
         );
         assert_eq!(spec.cells[1].optimizer, Optimizer::adam(0.1));
+    }
+
+    #[test]
+    fn also_blocks_add_cells_named_by_every_swept_axis() {
+        let spec = parse(
+            "seeds = 2\n[axes]\nenv = [\"grid1\", \"hanoi\"]\noptimizer = [\"sgd\", \"adam\"]\n\
+             [[also]]\nenv = [\"grid1\"]\nfeatures = [\"onehot\"]\noptimizer = [\"sgd\", \"adam\"]\n",
+        )
+        .unwrap();
+        assert_eq!(spec.cells.len(), 6);
+        assert_eq!(
+            spec.cells[0].name(),
+            "env=grid1 optimizer=sgd features=rbf16"
+        );
+        assert_eq!(
+            spec.cells[5].name(),
+            "env=grid1 optimizer=adam features=onehot"
+        );
+        assert_eq!(spec.cells[5].choices.features, Features::OneHot);
+        assert_eq!(spec.cells[5].optimizer, Optimizer::adam(ADAM_ETA));
+        // The axes list every value swept anywhere (AXES order: env, optimizer, features).
+        let names: Vec<&str> = spec.axes.iter().map(|(a, _)| a.as_str()).collect();
+        assert_eq!(names, ["env", "optimizer", "features"]);
+        assert_eq!(spec.axes[2].1, ["onehot"]);
+        // A cell made twice is an error; an [[also]] key's line is its own.
+        let e = parse("[axes]\nenv = [\"grid1\"]\n[[also]]\nenv = [\"grid1\"]\n").unwrap_err();
+        assert!(e.contains("env=grid1") && e.contains("twice"), "{e}");
+        let e = parse("[axes]\nenv = [\"grid1\"]\n[[also]]\nexpert = [\"mild\"]\n").unwrap_err();
+        assert!(e.contains("line 4") && e.contains("[[also]] expert"), "{e}");
+    }
+
+    #[test]
+    fn an_env_is_a_name_or_an_mdp_file() {
+        let spec = parse("[axes]\nenv = [\"grid2\", \"my/mdp.json\"]\n").unwrap();
+        assert_eq!(spec.cells[1].env, "my/mdp.json");
+        assert_eq!(spec.cells[1].env_label(), "my/mdp.json");
+        let e = parse("env = \"mdp.yaml\"\n").unwrap_err();
+        assert!(e.contains("line 1") && e.contains(".json"), "{e}");
     }
 
     #[test]

@@ -198,7 +198,7 @@ pub fn summarise_runs(
         })
         .collect();
     ExperimentSummary {
-        env: e.env.name().to_string(),
+        env: e.env_label(),
         suboptimal: e.variant.suboptimal,
         slip: e.variant.slip,
         mc_rollouts: match e.train.estimate {

@@ -11,10 +11,10 @@ use anyhow::Context;
 use serde::Serialize;
 
 use super::claims::{self, Claim};
-use super::run::{Experiment, ExperimentParams, run};
+use super::paper_fit::{self, PaperFit};
+use super::run::{Experiment, ExperimentParams, apply_cell, run};
 use super::spec::{Cell, SweepSpec};
 use super::summary::{ExperimentSummary, summarise};
-use ilirl_core::env::build_task_with;
 
 /// One cell's outcome.
 #[derive(Debug, Clone)]
@@ -22,12 +22,14 @@ pub struct CellResult {
     pub cell: Cell,
     pub summary: ExperimentSummary,
     pub claims: Vec<Claim>,
+    /// Distance to the paper's Tables 1-6 (`None` where no published value applies).
+    pub paper_fit: Option<PaperFit>,
 }
 
 /// The validated experiment of `cell`.
 pub fn cell_experiment(spec: &SweepSpec, cell: &Cell) -> anyhow::Result<Experiment> {
     let mut e = ExperimentParams {
-        env: cell.env.name().to_string(),
+        env: cell.env.clone(),
         strategies: spec.strategies.clone(),
         seeds: spec.seeds,
         seed: spec.seed,
@@ -36,15 +38,11 @@ pub fn cell_experiment(spec: &SweepSpec, cell: &Cell) -> anyhow::Result<Experime
         mc_rollouts: cell.mc_rollouts,
         learner_start: cell.learner_start,
         keep_weights: false,
-        ..ExperimentParams::new(cell.env.name())
+        ..ExperimentParams::new(&cell.env)
     }
     .check()?;
     cell.optimizer.check().context("optimizer")?;
-    e.choices = cell.choices;
-    e.w0_range = cell.w0_range;
-    e.train.rate = cell.optimizer;
-    e.train.normalise = cell.normalise;
-    e.train.error_scale = cell.error_scale;
+    apply_cell(&mut e, cell);
     Ok(e)
 }
 
@@ -54,7 +52,8 @@ pub fn experiments(spec: &SweepSpec) -> anyhow::Result<Vec<Experiment>> {
         .iter()
         .map(|cell| {
             let e = cell_experiment(spec, cell)?;
-            build_task_with(e.env, e.variant, &e.choices, e.soft_vi(), e.seed)?;
+            e.build_task()
+                .with_context(|| format!("cell {}", cell.name()))?;
             Ok(e)
         })
         .collect::<anyhow::Result<_>>()
@@ -71,10 +70,12 @@ pub fn run_sweep(
         let result = run(e, tick).with_context(|| format!("cell {}", cell.name()))?;
         let summary = summarise(&result);
         let claims = claims::cell_claims(&result, &summary);
+        let paper_fit = paper_fit::fit(&summary);
         cells.push(CellResult {
             cell: cell.clone(),
             summary,
             claims,
+            paper_fit,
         });
     }
     let mut all: Vec<Vec<Claim>> = cells
@@ -100,6 +101,9 @@ pub struct Atlas<'a> {
     /// Claims tested in the whole sweep (Holm's m).
     pub holm_tests: usize,
     pub cells: Vec<AtlasCell<'a>>,
+    /// The configurations (the cells' non-env axis values) ranked by their fit to the paper's
+    /// tables over every environment they ran, best first.
+    pub paper_fit_ranking: Vec<ConfigFit>,
 }
 
 #[derive(Debug, Serialize)]
@@ -113,6 +117,18 @@ pub struct AtlasCell<'a> {
     pub axes: BTreeMap<&'a str, &'a str>,
     pub results: BTreeMap<String, StrategyResult>,
     pub claims: BTreeMap<&'a str, &'a Claim>,
+    pub paper_fit: Option<PaperFit>,
+}
+
+/// One configuration's fit to the paper, over the environments it ran.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConfigFit {
+    /// The non-env axis values (`all` when env is the only axis).
+    pub config: String,
+    /// The environments whose cells had published values.
+    pub envs: Vec<String>,
+    #[serde(flatten)]
+    pub fit: PaperFit,
 }
 
 /// A strategy's final errors in a cell (the summary's keys).
@@ -164,9 +180,139 @@ pub fn atlas<'a>(spec: &'a SweepSpec, cells: &'a [CellResult]) -> Atlas<'a> {
                     })
                     .collect(),
                 claims: c.claims.iter().map(|x| (x.name.as_str(), x)).collect(),
+                paper_fit: c.paper_fit,
             })
             .collect(),
+        paper_fit_ranking: config_fits(cells),
     }
+}
+
+/// A cell's row in the atlas tables: its non-env axis values, `all` when env is the only axis.
+pub fn config_of(c: &CellResult) -> String {
+    let r: Vec<String> = c
+        .cell
+        .labels
+        .iter()
+        .filter(|(a, _)| a != "env")
+        .map(|(a, v)| format!("{a}={v}"))
+        .collect();
+    if r.is_empty() {
+        "all".to_string()
+    } else {
+        r.join(" ")
+    }
+}
+
+/// Each configuration's fit over its environments ([`PaperFit::combine`]), best (lowest mean
+/// |ln ratio|) first; ties keep the cells' order.
+pub fn config_fits(cells: &[CellResult]) -> Vec<ConfigFit> {
+    let mut configs: Vec<(String, Vec<String>, Vec<PaperFit>)> = Vec::new();
+    for c in cells {
+        let Some(fit) = c.paper_fit else { continue };
+        let config = config_of(c);
+        let env = c.summary.env.clone();
+        match configs.iter_mut().find(|(k, _, _)| *k == config) {
+            Some((_, envs, fits)) => {
+                envs.push(env);
+                fits.push(fit);
+            }
+            None => configs.push((config, vec![env], vec![fit])),
+        }
+    }
+    let mut out: Vec<ConfigFit> = configs
+        .into_iter()
+        .filter_map(|(config, envs, fits)| {
+            PaperFit::combine(&fits).map(|fit| ConfigFit { config, envs, fit })
+        })
+        .collect();
+    out.sort_by(|a, b| a.fit.mean_abs_log_ratio.total_cmp(&b.fit.mean_abs_log_ratio));
+    out
+}
+
+/// The Markdown lines naming the best-fitting cell and configurations.
+fn render_fit(cells: &[CellResult]) -> String {
+    let mut out = String::new();
+    let best_cell = cells
+        .iter()
+        .filter_map(|c| c.paper_fit.map(|f| (c, f)))
+        .min_by(|a, b| a.1.mean_abs_log_ratio.total_cmp(&b.1.mean_abs_log_ratio));
+    let Some((cell, fit)) = best_cell else {
+        out.push_str(
+            "## Fit to the paper\n\nNo cell has values in the paper's Tables 1-6 (those cover \
+             grid1-3 and hanoi with exact feature expectations and deterministic moves).\n\n",
+        );
+        return out;
+    };
+    let _ = writeln!(
+        out,
+        "## Fit to the paper\n\nMean |ln(ours / paper)| over the published values of Tables \
+         1-6 (read in units of 1e-2) a cell's strategies cover, and the paper's orderings \
+         (pairs of strategies within a published row) its means reproduce. 0 is a perfect \
+         fit; ln 2 = 0.69 a factor 2 off on average.\n"
+    );
+    let _ = writeln!(
+        out,
+        "Best-fitting cell: **{}** ({}): {:.2} over {} values, {} of {} orderings.\n",
+        if cell.cell.labels.is_empty() {
+            "the only cell".to_string()
+        } else {
+            cell.cell.name()
+        },
+        cell.summary.env,
+        fit.mean_abs_log_ratio,
+        fit.published_values,
+        fit.orderings_reproduced,
+        fit.orderings
+    );
+    let ranking = config_fits(cells);
+    let most_envs = ranking.iter().map(|f| f.envs.len()).max().unwrap_or(0);
+    if let Some(best) = ranking.iter().find(|f| f.envs.len() == most_envs) {
+        let _ = writeln!(
+            out,
+            "Best-fitting configuration over {most_envs} environment(s) ({}): **{}**: {:.2} \
+             over {} values, ours x{:.2} the paper's (geometric mean), {} of {} orderings.\n",
+            best.envs.join(", "),
+            best.config,
+            best.fit.mean_abs_log_ratio,
+            best.fit.published_values,
+            best.fit.mean_log_ratio.exp(),
+            best.fit.orderings_reproduced,
+            best.fit.orderings
+        );
+    }
+    let _ = writeln!(
+        out,
+        "| configuration | environments | mean abs ln ratio | scale (ours / paper) | values | orderings reproduced |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|");
+    const SHOWN: usize = 10;
+    for f in ranking.iter().take(SHOWN) {
+        let skipped = if f.fit.skipped_values > 0 {
+            format!(" (+{} not > 0)", f.fit.skipped_values)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.2} | {:.2} | {}{skipped} | {} of {} |",
+            f.config,
+            f.envs.join(", "),
+            f.fit.mean_abs_log_ratio,
+            f.fit.mean_log_ratio.exp(),
+            f.fit.published_values,
+            f.fit.orderings_reproduced,
+            f.fit.orderings
+        );
+    }
+    if ranking.len() > SHOWN {
+        let _ = writeln!(
+            out,
+            "\n({} more configurations in the atlas JSON's `paper_fit_ranking`.)",
+            ranking.len() - SHOWN
+        );
+    }
+    out.push('\n');
+    out
 }
 
 /// The atlas as Markdown: a table per claim, rows = the other axes' values, columns = the
@@ -184,27 +330,14 @@ pub fn render_atlas(spec: &SweepSpec, cells: &[CellResult]) -> String {
     let envs: Vec<String> = {
         let mut v: Vec<String> = Vec::new();
         for c in cells {
-            let e = c.cell.env.name().to_string();
+            let e = c.cell.env_label().to_string();
             if !v.contains(&e) {
                 v.push(e);
             }
         }
         v
     };
-    let row_of = |c: &CellResult| {
-        let r: Vec<String> = c
-            .cell
-            .labels
-            .iter()
-            .filter(|(a, _)| a != "env")
-            .map(|(a, v)| format!("{a}={v}"))
-            .collect();
-        if r.is_empty() {
-            "all".to_string()
-        } else {
-            r.join(" ")
-        }
-    };
+    let row_of = config_of;
     let mut rows: Vec<String> = Vec::new();
     for c in cells {
         let r = row_of(c);
@@ -230,7 +363,7 @@ pub fn render_atlas(spec: &SweepSpec, cells: &[CellResult]) -> String {
             for e in &envs {
                 let entry = cells
                     .iter()
-                    .find(|c| c.cell.env.name() == e && &row_of(c) == r)
+                    .find(|c| c.cell.env_label() == e && &row_of(c) == r)
                     .and_then(|c| c.claims.iter().find(|x| x.name == name))
                     .map_or("-".to_string(), |x| {
                         let mark = if x.holds {
@@ -248,5 +381,6 @@ pub fn render_atlas(spec: &SweepSpec, cells: &[CellResult]) -> String {
         }
         out.push('\n');
     }
+    out.push_str(&render_fit(cells));
     out
 }
