@@ -24,4 +24,5 @@ mod rrd_integrity;
 mod scene;
 mod shard;
 mod sweep;
+mod sweep_rrd;
 mod user_recordings;

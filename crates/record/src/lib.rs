@@ -6,6 +6,7 @@
 //! datum sits on the `step` timeline or is static, and recording ids derive from the command
 //! and seed, so reruns give recordings `rerun rrd compare` calls equal.
 
+pub mod atlas;
 pub mod check;
 pub mod colour;
 pub mod log;

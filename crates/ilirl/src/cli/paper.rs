@@ -18,10 +18,15 @@ use ilirl_record::Recorder;
 use ilirl_record::log::blueprint;
 
 /// Run the paper's Tables 1-6 and its Monte-Carlo figures, and print them as Markdown: mean ±
-/// std over seeds and a paired t-test against the table's baseline (random teacher for CIRL,
-/// batch learner for SPIRL).
+/// std over seeds, a paired t-test against the table's baseline (random teacher for CIRL,
+/// batch learner for SPIRL) and the distance to the paper's published values. The defaults
+/// (the global reading, feature expectations discounted by 1 - gamma, SGD 1/t, the
+/// hard-optimal expert) reproduce the most of the paper's orderings in the sweep
+/// specs/paper-open-choices.toml; --spec runs the tables under any other single choices.
 ///
 /// Example: ilirl paper --seeds 200 --summary out/paper.json
+///
+/// Example: ilirl paper --spec specs/paper-best-fit.toml
 #[derive(Debug, Args)]
 pub struct PaperArgs {
     /// Learner initialisations per environment and strategy.

@@ -11,6 +11,7 @@ pub mod shard;
 pub mod spec;
 pub mod summary;
 pub mod sweep;
+pub mod sweep_rerun;
 
 pub use ilirl_core::env::EnvName;
 pub use run::{Experiment, ExperimentParams, ExperimentResult, run, run_on_task};

@@ -5,7 +5,7 @@
 //!
 //! ```toml
 //! seeds = 50
-//! seed = 0
+//! seed = 0                           # and tol (soft VI tolerance), as the flags
 //! strategies = ["random", "r-cirl", "p-cirl", "anti-r", "batch", "spirl-0.01"]
 //! learner_start = "minibatch"        # a choice as a single value
 //! [axes]
@@ -310,6 +310,8 @@ impl Axis {
 pub struct SweepSpec {
     pub seeds: usize,
     pub seed: u64,
+    /// Soft value iteration tolerance (`tol`, default the experiments' 1e-7).
+    pub tol: f64,
     pub strategies: Vec<String>,
     /// The swept axes with their values' labels, in [`AXES`] order.
     pub axes: Vec<(String, Vec<String>)>,
@@ -341,6 +343,7 @@ pub fn single_cell(text: &str) -> Result<Cell, String> {
 struct RawSpec {
     seeds: Option<toml::Spanned<i64>>,
     seed: Option<toml::Spanned<i64>>,
+    tol: Option<toml::Spanned<f64>>,
     strategies: Option<toml::Spanned<Vec<toml::Spanned<String>>>>,
     env: Option<toml::Spanned<toml::Value>>,
     learner_start: Option<toml::Spanned<toml::Value>>,
@@ -433,6 +436,17 @@ pub fn parse(text: &str) -> Result<SweepSpec, String> {
                 "line {}: seeds = {}: expected an integer >= 1",
                 at(s.span()),
                 s.get_ref()
+            ));
+        }
+    };
+    let tol = match &raw.tol {
+        None => crate::experiment::run::DEFAULT_TOL,
+        Some(t) if t.get_ref().is_finite() && *t.get_ref() > 0.0 => *t.get_ref(),
+        Some(t) => {
+            return Err(format!(
+                "line {}: tol = {}: expected a finite number > 0",
+                at(t.span()),
+                t.get_ref()
             ));
         }
     };
@@ -551,6 +565,7 @@ pub fn parse(text: &str) -> Result<SweepSpec, String> {
     Ok(SweepSpec {
         seeds,
         seed,
+        tol,
         strategies,
         axes,
         set,
@@ -761,6 +776,7 @@ mod tests {
                 vec!["line 1", "strategies", "greedy"],
             ),
             ("horizon = 0\n", vec!["line 1", "horizon"]),
+            ("seeds = 2\ntol = -1.0\n", vec!["line 2", "tol"]),
             ("[axes]\nslip = [0.1, 1.5]\n", vec!["line 2", "slip", "1.5"]),
             (
                 "env = \"hanoi\"\n[axes]\nenv = [\"grid1\"]\n",

@@ -33,6 +33,7 @@ pub fn cell_experiment(spec: &SweepSpec, cell: &Cell) -> anyhow::Result<Experime
         strategies: spec.strategies.clone(),
         seeds: spec.seeds,
         seed: spec.seed,
+        tol: spec.tol,
         suboptimal: cell.suboptimal,
         slip: cell.slip,
         mc_rollouts: cell.mc_rollouts,
