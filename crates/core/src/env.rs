@@ -332,22 +332,13 @@ pub fn build_task_with(
             (Some(_), Some(k)) => grid_lattice(k),
             _ => standard.clone(),
         },
-        DemoStarts::Random { count } => {
-            let mut rng = seed::stream(seed, "demo-starts", 0);
-            let mut cells = index::sample(&mut rng, mdp.n_states(), count).into_vec();
-            cells.sort_unstable();
-            cells
-        }
+        DemoStarts::Random { count } => random_starts(seed, mdp.n_states(), count),
     };
     // The environment's MDP starts uniformly over the standard pool already.
     let mdp = if starts == standard {
         mdp
     } else {
-        let mut start = vec![0.0; mdp.n_states()];
-        for &s in &starts {
-            start[s] += 1.0 / starts.len() as f64;
-        }
-        mdp.with_start(start)?
+        starting_uniformly(&mdp, &starts)?
     };
     let w_star = match choices.w_star_scale {
         None => w_star,
@@ -366,21 +357,66 @@ pub fn build_task_with(
     } else {
         mdp
     };
-    let stream = match choices.expert {
+    let sampling = Sampling {
+        starts: &starts,
+        horizon,
+        variant,
+        expert: choices.expert,
+    };
+    sample_task(mdp, w_star, &sampling, soft_vi, seed).map_err(|source| EnvError::Task {
+        env: env.name(),
+        source,
+    })
+}
+
+/// `count` distinct states of `n_states`, drawn from the stream "demo-starts" of `seed`, in
+/// state order.
+fn random_starts(seed: u64, n_states: usize, count: usize) -> Vec<usize> {
+    let mut rng = seed::stream(seed, "demo-starts", 0);
+    let mut cells = index::sample(&mut rng, n_states, count).into_vec();
+    cells.sort_unstable();
+    cells
+}
+
+/// `mdp` with its start distribution uniform over `starts` (a state listed twice counts twice).
+fn starting_uniformly(mdp: &Mdp, starts: &[usize]) -> Result<Mdp, MdpError> {
+    let mut start = vec![0.0; mdp.n_states()];
+    for &s in starts {
+        start[s] += 1.0 / starts.len() as f64;
+    }
+    mdp.with_start(start)
+}
+
+/// How a task's demonstrations are sampled: one per start, `horizon` steps, by `expert`, with
+/// `variant`'s random actions.
+struct Sampling<'a> {
+    starts: &'a [usize],
+    horizon: usize,
+    variant: Variant,
+    expert: Expert,
+}
+
+/// The task whose demonstrations `sampling` describes, drawn from the stream "demos" (hard
+/// expert) or "soft-demos" (soft expert) of `seed`.
+fn sample_task(
+    mdp: Mdp,
+    w_star: Vec<f64>,
+    sampling: &Sampling<'_>,
+    soft_vi: SoftVi,
+    seed: u64,
+) -> Result<Task, IrlError> {
+    let stream = match sampling.expert {
         Expert::Hard => "demos",
         Expert::Soft => "soft-demos",
     };
     let mut rng = seed::stream(seed, stream, 0);
     let plan = DemoPlan {
-        starts: &starts,
-        horizon,
-        random_action_prob: variant.suboptimal,
-        expert: choices.expert,
+        starts: sampling.starts,
+        horizon: sampling.horizon,
+        random_action_prob: sampling.variant.suboptimal,
+        expert: sampling.expert,
     };
-    Task::sample(mdp, w_star, plan, soft_vi, &mut rng).map_err(|source| EnvError::Task {
-        env: env.name(),
-        source,
-    })
+    Task::sample(mdp, w_star, plan, soft_vi, &mut rng)
 }
 
 /// An MDP the caller gives: the MDP, its horizon, w* and optionally recorded demonstrations.
@@ -489,36 +525,24 @@ pub fn build_custom_task(
                     mdp.n_states()
                 ));
             }
-            let mut rng = seed::stream(seed, "demo-starts", 0);
-            let mut cells = index::sample(&mut rng, mdp.n_states(), count).into_vec();
-            cells.sort_unstable();
-            cells
+            random_starts(seed, mdp.n_states(), count)
         }
     };
     let mdp = if choices.demos == DemoStarts::Standard {
         mdp
     } else {
-        let mut start = vec![0.0; mdp.n_states()];
-        for &s in &starts {
-            start[s] += 1.0 / starts.len() as f64;
-        }
-        mdp.with_start(start)?
+        starting_uniformly(&mdp, &starts)?
     };
     let horizon = match choices.horizon.unwrap_or(horizon) {
         Horizon::Finite(h) if (1..=MAX_HORIZON).contains(&h) => h,
         Horizon::Finite(value) => return Err(EnvError::Horizon { value }),
         Horizon::Infinite => resolved_steps(mdp.gamma()),
     };
-    let stream = match choices.expert {
-        Expert::Hard => "demos",
-        Expert::Soft => "soft-demos",
-    };
-    let mut rng = seed::stream(seed, stream, 0);
-    let plan = DemoPlan {
+    let sampling = Sampling {
         starts: &starts,
         horizon,
-        random_action_prob: variant.suboptimal,
+        variant,
         expert: choices.expert,
     };
-    Task::sample(mdp, w_star, plan, soft_vi, &mut rng).map_err(task_error)
+    sample_task(mdp, w_star, &sampling, soft_vi, seed).map_err(task_error)
 }
