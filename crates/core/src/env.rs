@@ -505,8 +505,7 @@ pub fn build_custom_task(
                 ));
             }
         }
-        return Task::from_demonstrations(mdp, w_star, demonstrations, soft_vi)
-            .map_err(task_error);
+        return Task::from_demonstrations(mdp, w_star, demonstrations, soft_vi).map_err(task_error);
     }
     let standard: Vec<usize> = (0..mdp.n_states())
         .filter(|&s| mdp.start()[s] > 0.0)

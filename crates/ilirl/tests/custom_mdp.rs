@@ -98,7 +98,10 @@ fn an_exported_environment_run_from_its_file_matches_the_built_in_one() {
         (&results[0].1, &results[1].1),
     ] {
         for ((name, a), (_, b)) in built_in.iter().zip(file) {
-            assert!((a - b).abs() <= 1e-9 * a.abs().max(1e-3), "{name}: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-9 * a.abs().max(1e-3),
+                "{name}: {a} vs {b}"
+            );
         }
     }
 }
@@ -130,7 +133,11 @@ fn a_file_without_true_weights_is_an_error_naming_it() {
     // A file that is not there names itself too.
     let out = ilirl(&["experiment", "--env", "missing/mdp.json", "--seeds", "2"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("missing/mdp.json"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("missing/mdp.json"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]
@@ -172,6 +179,9 @@ fn a_spec_names_mdp_files_relative_to_itself() {
     let out = ilirl(&["sweep", s(&spec)]);
     assert_eq!(out.status.code(), Some(2));
     let e = stderr(&out);
-    assert!(e.contains("corridor.json") && e.contains("true_weights"), "{e}");
+    assert!(
+        e.contains("corridor.json") && e.contains("true_weights"),
+        "{e}"
+    );
     assert!(!e.contains("training runs in"), "{e}");
 }

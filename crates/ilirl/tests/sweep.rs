@@ -232,7 +232,10 @@ fn paper_refuses_a_spec_that_sweeps_or_sets_the_tables_own_settings() {
         let out = ilirl(&["paper", "--seeds", "2", "--spec", s(&spec)]);
         assert_eq!(out.status.code(), Some(2), "{text:?}: {}", stderr(&out));
         let e = stderr(&out);
-        assert!(e.contains("bad.toml") && e.contains(needle), "{text:?}: {e}");
+        assert!(
+            e.contains("bad.toml") && e.contains(needle),
+            "{text:?}: {e}"
+        );
         assert!(!e.contains("training runs"), "{text:?}: {e}");
     }
 }

@@ -111,7 +111,10 @@ impl PaperArgs {
 
     pub fn run(self) -> anyhow::Result<()> {
         self.check()?;
-        let flags = vec![("normalise".to_string(), toml::Value::from(self.normalise.clone()))];
+        let flags = vec![(
+            "normalise".to_string(),
+            toml::Value::from(self.normalise.clone()),
+        )];
         let (learner_start, choices) = match &self.spec {
             Some(path) => spec_choices(path, self.learner_start, flags)?,
             None => (self.learner_start, flags),

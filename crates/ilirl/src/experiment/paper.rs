@@ -290,10 +290,7 @@ pub fn render_tables(summaries: &[ExperimentSummary]) -> String {
     let fits: Vec<PaperFit> = summaries.iter().filter_map(paper_fit::fit).collect();
     if let Some(f) = PaperFit::combine(&fits) {
         let skipped = if f.skipped_values > 0 {
-            format!(
-                " ({} more left out: our mean is not > 0)",
-                f.skipped_values
-            )
+            format!(" ({} more left out: our mean is not > 0)", f.skipped_values)
         } else {
             String::new()
         };

@@ -54,61 +54,138 @@ const fn row(
 
 /// The paper's Tables 1-6 (means only; the tables' ± are standard deviations over their seeds).
 pub const PUBLISHED: [PublishedRow; 14] = [
-    row(1, "grid1", 0.0, Metric::Feature, &[(CIRL[0], 5.3), (CIRL[1], 2.9), (CIRL[2], 3.0)]),
-    row(1, "grid2", 0.0, Metric::Feature, &[(CIRL[0], 4.4), (CIRL[1], 2.5), (CIRL[2], 2.3)]),
-    row(1, "grid3", 0.0, Metric::Feature, &[(CIRL[0], 4.7), (CIRL[1], 2.2), (CIRL[2], 2.3)]),
-    row(1, "hanoi", 0.0, Metric::Feature, &[(CIRL[0], 5.2), (CIRL[1], 4.0), (CIRL[2], 4.0)]),
+    row(
+        1,
+        "grid1",
+        0.0,
+        Metric::Feature,
+        &[(CIRL[0], 5.3), (CIRL[1], 2.9), (CIRL[2], 3.0)],
+    ),
+    row(
+        1,
+        "grid2",
+        0.0,
+        Metric::Feature,
+        &[(CIRL[0], 4.4), (CIRL[1], 2.5), (CIRL[2], 2.3)],
+    ),
+    row(
+        1,
+        "grid3",
+        0.0,
+        Metric::Feature,
+        &[(CIRL[0], 4.7), (CIRL[1], 2.2), (CIRL[2], 2.3)],
+    ),
+    row(
+        1,
+        "hanoi",
+        0.0,
+        Metric::Feature,
+        &[(CIRL[0], 5.2), (CIRL[1], 4.0), (CIRL[2], 4.0)],
+    ),
     row(
         2,
         "grid1",
         0.0,
         Metric::Feature,
-        &[(SPIRL[0], 5.2), (SPIRL[1], 2.6), (SPIRL[2], 2.8), (SPIRL[3], 3.4)],
+        &[
+            (SPIRL[0], 5.2),
+            (SPIRL[1], 2.6),
+            (SPIRL[2], 2.8),
+            (SPIRL[3], 3.4),
+        ],
     ),
     row(
         2,
         "grid2",
         0.0,
         Metric::Feature,
-        &[(SPIRL[0], 4.4), (SPIRL[1], 2.3), (SPIRL[2], 2.3), (SPIRL[3], 2.4)],
+        &[
+            (SPIRL[0], 4.4),
+            (SPIRL[1], 2.3),
+            (SPIRL[2], 2.3),
+            (SPIRL[3], 2.4),
+        ],
     ),
     row(
         2,
         "grid3",
         0.0,
         Metric::Feature,
-        &[(SPIRL[0], 4.7), (SPIRL[1], 2.1), (SPIRL[2], 2.2), (SPIRL[3], 2.6)],
+        &[
+            (SPIRL[0], 4.7),
+            (SPIRL[1], 2.1),
+            (SPIRL[2], 2.2),
+            (SPIRL[3], 2.6),
+        ],
     ),
     row(
         2,
         "hanoi",
         0.0,
         Metric::Feature,
-        &[(SPIRL[0], 5.0), (SPIRL[1], 2.8), (SPIRL[2], 3.3), (SPIRL[3], 4.0)],
+        &[
+            (SPIRL[0], 5.0),
+            (SPIRL[1], 2.8),
+            (SPIRL[2], 3.3),
+            (SPIRL[3], 4.0),
+        ],
     ),
-    row(3, "grid3", 0.0, Metric::Reward, &[(CIRL[0], 3.7), (CIRL[1], 3.0), (CIRL[2], 3.0)]),
+    row(
+        3,
+        "grid3",
+        0.0,
+        Metric::Reward,
+        &[(CIRL[0], 3.7), (CIRL[1], 3.0), (CIRL[2], 3.0)],
+    ),
     row(
         4,
         "grid3",
         0.0,
         Metric::Reward,
-        &[(SPIRL[0], 3.8), (SPIRL[1], 2.9), (SPIRL[2], 3.0), (SPIRL[3], 3.2)],
+        &[
+            (SPIRL[0], 3.8),
+            (SPIRL[1], 2.9),
+            (SPIRL[2], 3.0),
+            (SPIRL[3], 3.2),
+        ],
     ),
-    row(5, "grid3", 0.1, Metric::Feature, &[(CIRL[0], 5.6), (CIRL[1], 2.3), (CIRL[2], 2.4)]),
-    row(5, "grid3", 0.3, Metric::Feature, &[(CIRL[0], 8.9), (CIRL[1], 2.5), (CIRL[2], 2.5)]),
+    row(
+        5,
+        "grid3",
+        0.1,
+        Metric::Feature,
+        &[(CIRL[0], 5.6), (CIRL[1], 2.3), (CIRL[2], 2.4)],
+    ),
+    row(
+        5,
+        "grid3",
+        0.3,
+        Metric::Feature,
+        &[(CIRL[0], 8.9), (CIRL[1], 2.5), (CIRL[2], 2.5)],
+    ),
     row(
         6,
         "grid3",
         0.1,
         Metric::Feature,
-        &[(SPIRL[0], 4.8), (SPIRL[1], 2.1), (SPIRL[2], 2.2), (SPIRL[3], 2.5)],
+        &[
+            (SPIRL[0], 4.8),
+            (SPIRL[1], 2.1),
+            (SPIRL[2], 2.2),
+            (SPIRL[3], 2.5),
+        ],
     ),
     row(
         6,
         "grid3",
         0.3,
         Metric::Feature,
-        &[(SPIRL[0], 14.0), (SPIRL[1], 6.3), (SPIRL[2], 6.4), (SPIRL[3], 7.5)],
+        &[
+            (SPIRL[0], 14.0),
+            (SPIRL[1], 6.3),
+            (SPIRL[2], 6.4),
+            (SPIRL[3], 7.5),
+        ],
     ),
 ];
 
@@ -323,7 +400,10 @@ mod tests {
         let s = summary(
             "grid3",
             0.0,
-            vec![strategy("random", 0.047, -0.01), strategy("r-cirl", 0.022, 0.03)],
+            vec![
+                strategy("random", 0.047, -0.01),
+                strategy("r-cirl", 0.022, 0.03),
+            ],
         );
         let f = fit(&s).unwrap();
         assert_eq!((f.published_values, f.skipped_values), (3, 1));

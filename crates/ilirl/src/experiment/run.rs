@@ -7,13 +7,13 @@ use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 use ilirl_core::env::{Choices, CustomMdp, EnvName, Variant, build_custom_task, build_task_with};
-use ilirl_io::mdp_json;
 use ilirl_core::irl::{LearningRate, SoftVi, SoftViParams};
 use ilirl_core::seed;
 use ilirl_core::teach::train::MAX_MC_ROLLOUTS;
 use ilirl_core::teach::{
     FeatureEstimate, History, LearnerStart, Strategy, Task, TrainConfig, train,
 };
+use ilirl_io::mdp_json;
 
 /// Results kept in memory may not exceed this (the per-seed histories).
 pub const MEMORY_LIMIT_BYTES: u64 = 8 << 30;
@@ -152,8 +152,7 @@ impl ExperimentParams {
 fn choices_cell(text: &str) -> anyhow::Result<super::spec::Cell> {
     let spec = super::spec::parse(text).map_err(|e| anyhow::anyhow!("choices: {e}"))?;
     for (axis, _) in &spec.set {
-        if ["env", "learner_start", "suboptimal", "slip", "mc_rollouts"].contains(&axis.as_str())
-        {
+        if ["env", "learner_start", "suboptimal", "slip", "mc_rollouts"].contains(&axis.as_str()) {
             bail!("choices: {axis} is a setting of its own here, not a choice");
         }
     }
@@ -290,8 +289,14 @@ impl Experiment {
         match &self.env_file {
             Some(path) => {
                 let custom = read_custom_mdp(path)?;
-                build_custom_task(custom, self.variant, &self.choices, self.soft_vi(), self.seed)
-                    .with_context(|| format!("{}: cannot build the task", path.display()))
+                build_custom_task(
+                    custom,
+                    self.variant,
+                    &self.choices,
+                    self.soft_vi(),
+                    self.seed,
+                )
+                .with_context(|| format!("{}: cannot build the task", path.display()))
             }
             None => Ok(build_task_with(
                 self.env,

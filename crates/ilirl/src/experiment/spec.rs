@@ -655,7 +655,9 @@ fn product(
                 .map_err(|e| format!("line {line}: {section} {axis}: {e}"))?;
             let l = label(value);
             if parsed.iter().any(|(_, other)| *other == l) {
-                return Err(format!("line {line}: {section} {axis}: {l} is listed twice"));
+                return Err(format!(
+                    "line {line}: {section} {axis}: {l} is listed twice"
+                ));
             }
             parsed.push((a, l));
         }

@@ -226,7 +226,11 @@ pub fn config_fits(cells: &[CellResult]) -> Vec<ConfigFit> {
             PaperFit::combine(&fits).map(|fit| ConfigFit { config, envs, fit })
         })
         .collect();
-    out.sort_by(|a, b| a.fit.mean_abs_log_ratio.total_cmp(&b.fit.mean_abs_log_ratio));
+    out.sort_by(|a, b| {
+        a.fit
+            .mean_abs_log_ratio
+            .total_cmp(&b.fit.mean_abs_log_ratio)
+    });
     out
 }
 
