@@ -7,8 +7,8 @@
 //!  "true_weights": [d], "demonstrations": [[[s, a], ...], ...]}
 //! ```
 //! `true_weights` and `demonstrations` are optional. A pair (s, a) with no transition row is
-//! unavailable. Layers: [`parse`] turns text into a checked [`MdpFile`]; reading a file is the
-//! caller's (it names the file in errors).
+//! unavailable. Layers: [`parse`] turns text into a checked [`MdpFile`]; [`read_file`] reads a
+//! file within a budget, its errors naming the file.
 //!
 //! Sizes are checked before they allocate. The text is parsed only when its parse fits the
 //! [`MemoryBudget`] ([`check_text_len`]); the declared `n_states`, `n_actions` and feature
@@ -185,6 +185,41 @@ pub fn parse_with_budget(text: &str, budget: MemoryBudget) -> Result<MdpFile, Md
     let raw: MdpJson = serde_json::from_str(text)?;
     check_fits_text(&raw, text.len())?;
     from_json_with_budget(raw, budget)
+}
+
+/// Why an MDP file could not be read: its path and the cause.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    #[error("{path}: cannot read")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: bad MDP file")]
+    Bad {
+        path: String,
+        #[source]
+        source: MdpJsonError,
+    },
+}
+
+/// Read and check the MDP file at `path`: its length against `budget` before reading it, then
+/// [`parse_with_budget`]. Errors name the file.
+pub fn read_file(path: &std::path::Path, budget: MemoryBudget) -> Result<MdpFile, ReadError> {
+    let name = || path.display().to_string();
+    let io = |source| ReadError::Io {
+        path: name(),
+        source,
+    };
+    let bad = |source| ReadError::Bad {
+        path: name(),
+        source,
+    };
+    let len = std::fs::metadata(path).map_err(io)?.len();
+    check_text_len(len, budget).map_err(bad)?;
+    let text = std::fs::read_to_string(path).map_err(io)?;
+    parse_with_budget(&text, budget).map_err(bad)
 }
 
 /// Whether a text of `len` bytes may be parsed within `budget` (callers check a file's length

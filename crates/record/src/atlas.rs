@@ -241,11 +241,14 @@ fn effect_rgb(ratio: f64, claimed: Claimed) -> [u8; 3] {
     colour::diverging(towards_claim, SATURATION_RATIO.ln())
 }
 
-fn mark(v: Verdict) -> &'static str {
-    match v {
-        Verdict::Holds => "✓",
-        Verdict::Opposite => "✗",
-        Verdict::Inconclusive => "·",
+impl Verdict {
+    /// The verdict's mark in tables and on tiles: ✓, ✗ or ·.
+    pub fn mark(self) -> &'static str {
+        match self {
+            Verdict::Holds => "✓",
+            Verdict::Opposite => "✗",
+            Verdict::Inconclusive => "·",
+        }
     }
 }
 
@@ -447,7 +450,7 @@ fn tile_look(tile: Option<&ClaimTile>) -> ([u8; 3], String, [u8; 3]) {
         None => (UNTESTED_RGB, "–".to_string(), TEXT_RGB),
         Some(t) => (
             effect_rgb(t.ratio, t.claimed),
-            format!("{} {}", ratio_text(t.ratio), mark(t.verdict)),
+            format!("{} {}", ratio_text(t.ratio), t.verdict.mark()),
             match t.verdict {
                 Verdict::Holds => HOLDS_TEXT_RGB,
                 Verdict::Opposite => OPPOSITE_TEXT_RGB,

@@ -127,14 +127,7 @@ impl SolveArgs {
         let budget = mdp_json::MemoryBudget {
             max_bytes: self.max_memory,
         };
-        let len = std::fs::metadata(&self.file)
-            .with_context(|| format!("{name}: cannot read"))?
-            .len();
-        mdp_json::check_text_len(len, budget).with_context(|| format!("{name}: bad MDP file"))?;
-        let text =
-            std::fs::read_to_string(&self.file).with_context(|| format!("{name}: cannot read"))?;
-        let file = mdp_json::parse_with_budget(&text, budget)
-            .with_context(|| format!("{name}: bad MDP file"))?;
+        let file = mdp_json::read_file(&self.file, budget)?;
         let mdp = &file.mdp;
         let weights = match (self.weights, &file.true_weights) {
             (Some(w), _) => w,

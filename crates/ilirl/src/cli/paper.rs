@@ -254,7 +254,7 @@ fn spec_choices(
     mut choices: Vec<(String, toml::Value)>,
 ) -> anyhow::Result<(LearnerStart, Vec<(String, toml::Value)>)> {
     let spec = crate::experiment::spec::read(path)?;
-    if !spec.axes.is_empty() {
+    let Some(cell) = spec.single_cell() else {
         let names: Vec<&str> = spec.axes.iter().map(|(a, _)| a.as_str()).collect();
         anyhow::bail!(
             "{}: --spec takes single choices, but the spec sweeps {names:?} ({} cells); \
@@ -262,7 +262,8 @@ fn spec_choices(
             path.display(),
             spec.cells.len()
         );
-    }
+    };
+    let spec_start = cell.learner_start;
     let mut learner_start = flag;
     for (axis, value) in spec.set {
         match axis.as_str() {
@@ -271,9 +272,7 @@ fn spec_choices(
                  Tables 5-6's random actions, the Monte-Carlo figures); remove it",
                 path.display()
             ),
-            "learner_start" => {
-                learner_start = spec.cells.first().map_or(flag, |c| c.learner_start);
-            }
+            "learner_start" => learner_start = spec_start,
             _ => {
                 choices.retain(|(a, _)| *a != axis);
                 choices.push((axis, value));

@@ -19,6 +19,7 @@ use super::run::ExperimentResult;
 use super::summary::ExperimentSummary;
 use ilirl_core::stats::{PairedTest, paired_t_test};
 use ilirl_core::teach::{Strategy, Teacher};
+pub use ilirl_record::atlas::Verdict;
 
 /// Significance level of "holds", after Holm's correction over the sweep.
 pub const ALPHA: f64 = 0.05;
@@ -45,6 +46,19 @@ pub struct Claim {
     /// The claimed direction: -1 (lower) or +1 (higher).
     #[serde(skip)]
     pub direction: f64,
+}
+
+impl Claim {
+    /// Holds, significant the other way (Holm-corrected p < [`ALPHA`]), or neither.
+    pub fn verdict(&self) -> Verdict {
+        if self.holds {
+            Verdict::Holds
+        } else if self.p_holm < ALPHA {
+            Verdict::Opposite
+        } else {
+            Verdict::Inconclusive
+        }
+    }
 }
 
 fn claim(name: String, test: PairedTest, mean_a: f64, mean_b: f64, direction: f64) -> Claim {

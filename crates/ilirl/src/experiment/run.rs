@@ -156,9 +156,14 @@ fn choices_cell(text: &str) -> anyhow::Result<super::spec::Cell> {
             bail!("choices: {axis} is a setting of its own here, not a choice");
         }
     }
-    let cell = super::spec::single_cell(text).map_err(|e| anyhow::anyhow!("choices: {e}"))?;
+    let Some(cell) = spec.single_cell() else {
+        bail!(
+            "choices: expected single choices, got axes making {} cells",
+            spec.cells.len()
+        );
+    };
     cell.optimizer.check().context("choices: optimizer")?;
-    Ok(cell)
+    Ok(cell.clone())
 }
 
 /// Set the task and training choices of `cell` (features, expert, ||w*||_1, horizon,
@@ -191,18 +196,7 @@ fn expected_demos(env: EnvName, choices: &Choices) -> usize {
 
 /// Read the MDP JSON file at `path` as a custom task's MDP; errors name the file.
 pub fn read_custom_mdp(path: &Path) -> anyhow::Result<CustomMdp> {
-    let file = std::fs::File::open(path)
-        .with_context(|| format!("cannot open MDP file {}", path.display()))?;
-    let len = file
-        .metadata()
-        .with_context(|| format!("cannot read MDP file {}", path.display()))?
-        .len();
-    let budget = mdp_json::MemoryBudget::default();
-    mdp_json::check_text_len(len, budget).with_context(|| path.display().to_string())?;
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read MDP file {}", path.display()))?;
-    let parsed = mdp_json::parse_with_budget(&text, budget)
-        .with_context(|| format!("{}: not a usable MDP file", path.display()))?;
+    let parsed = mdp_json::read_file(path, mdp_json::MemoryBudget::default())?;
     let Some(true_weights) = parsed.true_weights else {
         bail!(
             "{}: the file has no true_weights; the teachers R-CIRL, P-CIRL, anti-R, anti-P and \

@@ -321,20 +321,19 @@ pub struct SweepSpec {
 }
 
 /// Single choices as spec text (`normalise = "discount"`, one per line): how parts and
-/// experiment settings carry them ([`single_cell`] reads it back).
+/// experiment settings carry them ([`parse`] and [`SweepSpec::single_cell`] read it back).
 pub fn choices_text(set: &[(String, toml::Value)]) -> String {
     set.iter().map(|(a, v)| format!("{a} = {v}\n")).collect()
 }
 
-/// The one cell of a spec text with no axes (e.g. [`choices_text`]'s).
-pub fn single_cell(text: &str) -> Result<Cell, String> {
-    let spec = parse(text)?;
-    match spec.cells.as_slice() {
-        [cell] if spec.axes.is_empty() => Ok(cell.clone()),
-        _ => Err(format!(
-            "expected single choices, got axes making {} cells",
-            spec.cells.len()
-        )),
+impl SweepSpec {
+    /// The one cell of a spec with no axes (single choices, e.g. [`choices_text`]'s), or
+    /// `None` when it sweeps.
+    pub fn single_cell(&self) -> Option<&Cell> {
+        match self.cells.as_slice() {
+            [cell] if self.axes.is_empty() => Some(cell),
+            _ => None,
+        }
     }
 }
 

@@ -342,10 +342,9 @@ pub fn render_atlas(spec: &SweepSpec, cells: &[CellResult]) -> String {
         }
         v
     };
-    let row_of = config_of;
-    let mut rows: Vec<String> = Vec::new();
-    for c in cells {
-        let r = row_of(c);
+    let cell_rows: Vec<String> = cells.iter().map(config_of).collect();
+    let mut rows: Vec<&String> = Vec::new();
+    for r in &cell_rows {
         if !rows.contains(&r) {
             rows.push(r);
         }
@@ -368,17 +367,11 @@ pub fn render_atlas(spec: &SweepSpec, cells: &[CellResult]) -> String {
             for e in &envs {
                 let entry = cells
                     .iter()
-                    .find(|c| c.cell.env_label() == e && &row_of(c) == r)
-                    .and_then(|c| c.claims.iter().find(|x| x.name == name))
+                    .zip(&cell_rows)
+                    .find(|(c, row)| c.cell.env_label() == e && row == r)
+                    .and_then(|(c, _)| c.claims.iter().find(|x| x.name == name))
                     .map_or("-".to_string(), |x| {
-                        let mark = if x.holds {
-                            "✓"
-                        } else if x.p_holm < claims::ALPHA {
-                            "✗"
-                        } else {
-                            "·"
-                        };
-                        format!("{:.2} {mark}", x.ratio)
+                        format!("{:.2} {}", x.ratio, x.verdict().mark())
                     });
                 let _ = write!(line, " {entry} |");
             }

@@ -7,12 +7,11 @@ use std::path::Path;
 
 use anyhow::Context;
 
-use super::claims::ALPHA;
 use super::spec::SweepSpec;
 use super::sweep::CellResult;
 use ilirl_io::atomic::PendingFile;
 use ilirl_record::atlas::{
-    self, AtlasCell, AtlasRecord, ClaimRecord, ClaimTile, Claimed, CurveRecord, Verdict,
+    self, AtlasCell, AtlasRecord, ClaimRecord, ClaimTile, Claimed, CurveRecord,
 };
 
 /// Check that a recording can be written at `path` (its directory can be made and a file
@@ -24,16 +23,6 @@ pub fn check_out(path: &Path) -> anyhow::Result<()> {
     // Dropping the guard removes its temporary file.
     drop(pending);
     Ok(())
-}
-
-/// The environment of a cell: its `env` label, else its summary's (a spec that sets one
-/// environment at the top level sweeps no `env` axis).
-fn column_of(c: &CellResult) -> String {
-    c.cell
-        .labels
-        .iter()
-        .find(|(a, _)| a == "env")
-        .map_or_else(|| c.summary.env.clone(), |(_, v)| v.clone())
 }
 
 /// The labels of a cell's axes other than the environment.
@@ -73,7 +62,7 @@ pub fn atlas_record<'a>(
     let mut columns: Vec<String> = Vec::new();
     let mut rows: Vec<Vec<&(String, String)>> = Vec::new();
     for c in cells {
-        let column = column_of(c);
+        let column = c.cell.env_label().to_string();
         if !columns.contains(&column) {
             columns.push(column);
         }
@@ -108,7 +97,7 @@ pub fn atlas_record<'a>(
         .iter()
         .map(|c| {
             let row = row_labels(c);
-            let column = column_of(c);
+            let column = c.cell.env_label().to_string();
             AtlasCell {
                 name: c.cell.name(),
                 values: c.cell.labels.iter().map(|(_, v)| v.clone()).collect(),
@@ -138,13 +127,7 @@ pub fn atlas_record<'a>(
                 } else {
                     Claimed::Higher
                 },
-                verdict: if x.holds {
-                    Verdict::Holds
-                } else if x.p_holm < ALPHA {
-                    Verdict::Opposite
-                } else {
-                    Verdict::Inconclusive
-                },
+                verdict: x.verdict(),
             };
             match claims.iter_mut().find(|r| r.name == x.name) {
                 Some(r) => r.tiles.push(tile),
