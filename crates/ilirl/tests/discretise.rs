@@ -3,8 +3,9 @@
 
 use ilirl_core::seed;
 use ilirl_robot::discretise::{
-    DIM, Discretisation, DiscretiseError, DiscretiseParams, Episode, MAX_REG_ESCALATIONS, Mat7,
-    RestartOutcome, discretise, discretise_observed, log_gaussian_overlap,
+    DIM, Discretisation, DiscretiseError, DiscretiseParams, Episode, GoalChoice,
+    MAX_REG_ESCALATIONS, Mat7, RestartOutcome, discretise, discretise_observed,
+    log_gaussian_overlap,
 };
 use rand::Rng;
 
@@ -410,6 +411,16 @@ fn bad_input_gives_typed_errors() {
             field: "reg_covariance",
             ..
         }
+    ));
+    // A joint-space goal beyond the samples' bound (every log-density -inf there) is refused,
+    // not silently state 0.
+    let far = DiscretiseParams {
+        goal: GoalChoice::Joints([1e6; DIM]),
+        ..p.clone()
+    };
+    assert!(matches!(
+        discretise(&blob_episodes(5), &far, 1).unwrap_err(),
+        DiscretiseError::InvalidParam { field: "goal", .. }
     ));
 }
 

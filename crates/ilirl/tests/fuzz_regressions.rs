@@ -61,6 +61,28 @@ fn urdf_centre_of_mass_far_away_does_not_panic_the_simulator() {
     }
 }
 
+/// Found in review: a joint's `<origin xyz>` far away (1e5 or 1e8 m, under the readers' 1e9
+/// bound on numbers) passed validation, which bounded every other origin to 100 m but not the
+/// joints'. Now refused, naming the joint; the simulator is never reached.
+#[test]
+fn urdf_joint_origin_far_away_is_refused() {
+    for value in ["1e5", "1e8"] {
+        let urdf = urdf_with(
+            r#"<origin xyz="0.0825 0 0" rpy="1.5707963267948966 0 0"/>"#,
+            &format!(r#"<origin xyz="{value} 0 0" rpy="1.5707963267948966 0 0"/>"#),
+        );
+        let err = ilirl_robot::panda_chain_from_str(&urdf)
+            .err()
+            .unwrap_or_else(|| panic!("a joint origin at {value} m was accepted"));
+        let text = format!("{err:#}");
+        assert!(
+            text.contains("panda_joint4") && text.contains("100 m"),
+            "{text}"
+        );
+        refused_or_simulated(&urdf);
+    }
+}
+
 /// `ilirl fuzz --reader urdf --seed 0 --iteration 5068` (and 6012): a collision box or cylinder
 /// 1.8e19 m long passes validation (only > 0 is checked); the first step panics in parry's EPA
 /// (`epa3.rs:100`, "index out of bounds: the len is 2 but the index is 2").

@@ -149,8 +149,10 @@ fn robot_components_out_of_range_are_refused_before_simulating() {
     refused(
         &["robot", "--components", "18446744073709551615"],
         "--components",
-        &["1000"],
+        &["400"],
     );
+    // 401 components would need a 0.5 GB+ dense feature table after minutes of EM.
+    refused(&["robot", "--components", "401"], "--components", &["400"]);
 }
 
 #[test]

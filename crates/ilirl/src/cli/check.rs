@@ -81,20 +81,11 @@ impl CheckArgs {
             if let Some(note) = &note {
                 eprintln!("warning: {note}");
             }
-            // A reader that stops early (`| head`, `| grep -q`) closes the pipe: that ends the
-            // listing, it is not an error.
-            use std::io::Write;
-            let mut out = std::io::stdout().lock();
+            // A reader that stops early (`| head`, `| grep -q`) closes the pipe: `main` ends
+            // with success on that error.
             for p in rrd.paths() {
-                match writeln!(out, "{p}") {
-                    Ok(()) => {}
-                    Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
-                        return Ok(ExitCode::SUCCESS);
-                    }
-                    Err(e) => return Err(e.into()),
-                }
+                outln!("{p}")?;
             }
-            drop(out);
             if parsed.is_empty() {
                 return Ok(ExitCode::SUCCESS);
             }

@@ -88,6 +88,7 @@ impl ExperimentArgs {
         };
         let whole = params.clone().check()?;
         let pool = Pool::new(self.threads)?;
+        super::check_outputs(&[self.out.as_deref(), self.summary.as_deref()])?;
         let properties = format!("{whole:?}");
         let experiment = shard::restrict(whole, self.shard);
         if let Some(s) = self.shard {

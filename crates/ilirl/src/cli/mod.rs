@@ -140,6 +140,19 @@ impl Pool {
     }
 }
 
+/// Check, before any work, that a file can be written at each of `paths` (its directory made
+/// and a temporary file created there); nothing is left behind but the directories.
+fn check_outputs(paths: &[Option<&std::path::Path>]) -> anyhow::Result<()> {
+    for path in paths.iter().flatten() {
+        let (pending, file) = ilirl_io::atomic::PendingFile::create(path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        drop(file);
+        // Dropping the guard removes its temporary file.
+        drop(pending);
+    }
+    Ok(())
+}
+
 /// `--threads` in 1..=[`MAX_THREADS`] (or absent).
 fn check_threads(threads: Option<usize>) -> anyhow::Result<Option<usize>> {
     match threads {

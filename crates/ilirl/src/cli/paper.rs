@@ -158,6 +158,7 @@ impl PaperArgs {
             }
         }
         let pool = Pool::new(self.threads)?;
+        super::check_outputs(&[self.out.as_deref(), self.summary.as_deref()])?;
         let report = PaperReport {
             properties: format!("{params:?}"),
             seed: params.seed,

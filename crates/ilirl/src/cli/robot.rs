@@ -52,7 +52,7 @@ pub struct RobotArgs {
     /// directory one exploration.
     #[arg(long, num_args = 1.., value_name = "FILE|DIR")]
     explore: Vec<PathBuf>,
-    /// GMM components (MDP states), 1 to 1000.
+    /// GMM components (MDP states), 1 to 400 (the MDP's features are a dense n^3 table).
     #[arg(long, default_value_t = 40)]
     components: usize,
     /// Where the learner's own feature expectation starts (see `ilirl experiment --help`).
@@ -120,8 +120,9 @@ impl RobotArgs {
     pub fn run(self) -> anyhow::Result<()> {
         self.check_flags()?;
         let params = self.params();
-        let experiment = params.check()?;
+        let experiment = crate::experiment::shard::restrict(params.check()?, self.shard);
         let pool = Pool::new(self.threads)?;
+        super::check_outputs(&[Some(self.out.as_path()), self.summary.as_deref()])?;
         let started = Instant::now();
         let bar = progress::bar(experiment.n_runs(), "robot");
         if let Some(s) = self.shard {
@@ -180,8 +181,7 @@ impl RobotArgs {
             Vec::new()
         };
         let Some(path) = &self.summary else {
-            eprintln!("shard run without --summary: nothing written");
-            return Ok(());
+            anyhow::bail!("--shard needs --summary (checked before the run)");
         };
         let whole = RobotParams {
             shard: None,
@@ -258,6 +258,9 @@ impl RobotArgs {
                 "--merge-tolerance-ms must be between 0 and 1e6, got {}",
                 self.merge_tolerance_ms
             );
+        }
+        if self.shard.is_some() && self.summary.is_none() {
+            anyhow::bail!("--shard writes its part to --summary FILE.json; give one");
         }
         Ok(())
     }
@@ -337,9 +340,10 @@ fn print_run(run: &RobotRun) -> anyhow::Result<()> {
 /// reproducible).
 fn print_timings(started: Instant, run: &RobotRun, rolled: &Rollouts) {
     eprintln!(
-        "robot pipeline in {:.1} s (simulate {:.1} s, GMM {:.1} s, training {:.1} s, rollouts {:.1} s)",
+        "robot pipeline in {:.1} s (simulate {:.1} s, read {:.1} s, GMM {:.1} s, training {:.1} s, rollouts {:.1} s)",
         started.elapsed().as_secs_f64(),
         run.timings.simulate_secs,
+        run.timings.read_secs,
         run.timings.gmm_secs,
         run.timings.train_secs,
         rolled.secs

@@ -49,6 +49,11 @@ impl SimulateArgs {
     pub fn run(self) -> anyhow::Result<()> {
         let params = self.params()?;
         let pool = super::Pool::new(self.threads)?;
+        super::check_outputs(&[
+            Some(self.out.as_path()),
+            self.summary.as_deref(),
+            self.rrd.as_deref(),
+        ])?;
         let scene = SceneParams::default();
         let start = Instant::now();
         let urdf = self.urdf_text()?;

@@ -36,11 +36,9 @@ pub struct SweepArgs {
 impl SweepArgs {
     pub fn run(self) -> anyhow::Result<()> {
         let spec = spec::read_sweep(&self.spec)?;
-        if let Some(path) = &self.out {
-            sweep_rerun::check_out(path)?;
-        }
         let pool = Pool::new(self.threads)?;
         let experiments = experiments(&spec)?;
+        super::check_outputs(&[self.out.as_deref(), self.summary.as_deref()])?;
         let total: usize = experiments.iter().map(|e| e.n_runs()).sum();
         eprintln!(
             "{}: {} cells x {} strategies x {} seeds = {total} training runs",

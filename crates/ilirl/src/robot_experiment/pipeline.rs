@@ -27,10 +27,10 @@ use super::task::{RobotTask, robot_task};
 /// (the assignment, threshold and sequences still use every sample).
 pub const FIT_SAMPLES: usize = 8_000;
 
-/// Most GMM components (MDP states) a run accepts. The paper uses 40; each EM iteration costs
-/// components x ~8000 fit samples ([`FIT_SAMPLES`]) density evaluations, so 1000 components
-/// already take minutes per restart, and more could not be placed on the fit samples anyway.
-pub const MAX_COMPONENTS: usize = 1000;
+/// Most GMM components (MDP states) a run accepts. The paper uses 40. The robot MDP's features
+/// are one-hot per state for every (state, action = next state) pair, a dense n x n x n table:
+/// 400 components take 512 MB (1000 would take 8 GB, allocated only after minutes of EM).
+pub const MAX_COMPONENTS: usize = 400;
 
 /// Strategies of the robot experiment (Figure 7 compares R-CIRL with random; the others as in
 /// the gridworlds).
@@ -287,14 +287,9 @@ pub fn episodes_of(path: &Path, rec: &JointRecording) -> anyhow::Result<Vec<disc
 /// check it before any work: at least [`MIN_SAMPLES`] samples, stamps that never decrease,
 /// every position within the URDF
 /// limits (to [`LIMIT_TOLERANCE_RAD`]) or, with `clamp_to_limits`, clamped into them (saying
-/// how many were). Errors name the file.
-pub fn read_recording(path: &Path, read: &RecordingRead) -> anyhow::Result<JointRecording> {
-    read_checked(path, read, true)
-}
-
-/// [`read_recording`], checking the joint limits only when `check_limits` (the simulated
-/// recording of this run is not checked: the simulator counts its own samples out of limits,
-/// and its runs stay as they were).
+/// how many were). Errors name the file. The joint limits are checked only when
+/// `check_limits` (the simulated recording of this run is not checked: the simulator counts its
+/// own samples out of limits, and its runs stay as they were).
 fn read_checked(
     path: &Path,
     read: &RecordingRead,
@@ -473,18 +468,11 @@ pub fn expand(path: &Path, kind: EpisodeKind) -> anyhow::Result<Vec<Source>> {
     Ok(out)
 }
 
-/// Read every source ([`read_recording`] per file, so each file is checked and named) and join
+/// Read every source ([`read_checked`] per file, so each file is checked and named) and join
 /// them into one recording: a later file's stamps are shifted, when they would overlap, to
 /// start 1 s after the previous one's end; episode ids are renumbered from 0 in order. Returns
 /// the path naming the recordings (the one file, or the paths joined by ", ") and the joint
 /// recording.
-pub fn read_sources(
-    sources: &[Source],
-    read: &RecordingRead,
-) -> anyhow::Result<(PathBuf, JointRecording)> {
-    read_sources_checked(sources, read, true)
-}
-
 fn read_sources_checked(
     sources: &[Source],
     read: &RecordingRead,
@@ -506,15 +494,30 @@ fn read_sources_checked(
             };
             let end = all.samples.last().map_or(0, |s| s.stamp_ns);
             let first = rec.samples.first().map_or(0, |s| s.stamp_ns);
-            let shift = if first > end { 0 } else { end + GAP_NS - first };
+            // Stamps near 2^64 ns (an MCAP log time stands in for an unset header stamp) cannot
+            // be shifted after the previous file's: an error naming the file, not a wrap.
+            let overflow = || {
+                anyhow::anyhow!(
+                    "{}: its stamps (from {first} ns) cannot follow the previous recordings' \
+                     (ending at {end} ns) without passing 2^64 ns; give the files in time order \
+                     or re-stamp them",
+                    file.display()
+                )
+            };
+            let shift = if first > end {
+                0
+            } else {
+                end.checked_add(GAP_NS).ok_or_else(overflow)? - first
+            };
+            let shifted = |t: u64| t.checked_add(shift).ok_or_else(overflow);
             // A bag's later files continue its one episode.
             let continues = k > 0 && !rec.episodes_from_metadata;
             let next_id = all.episodes.len() as u32;
             for s in &mut rec.samples {
-                s.stamp_ns += shift;
+                s.stamp_ns = shifted(s.stamp_ns)?;
             }
             for b in &mut rec.ball {
-                b.stamp_ns += shift;
+                b.stamp_ns = shifted(b.stamp_ns)?;
             }
             let last_end = rec.samples.last().map_or(0, |s| s.stamp_ns);
             if continues && let Some(e) = all.episodes.last_mut() {
@@ -522,8 +525,8 @@ fn read_sources_checked(
             } else {
                 for (i, e) in rec.episodes.iter_mut().enumerate() {
                     e.id = next_id + i as u32;
-                    e.start_ns += shift;
-                    e.end_ns += shift;
+                    e.start_ns = shifted(e.start_ns)?;
+                    e.end_ns = shifted(e.end_ns)?;
                 }
                 all.episodes.append(&mut rec.episodes);
             }
@@ -823,6 +826,16 @@ pub fn run(params: &RobotParams, tick: &(dyn Fn() + Sync)) -> anyhow::Result<Rob
     }
     let episodes = episodes_of(&path, &recording)?;
     check_task(&path, &episodes)?;
+    // The results' memory, now that the demonstrations are counted (before the GMM fit).
+    let n_demos = episodes
+        .iter()
+        .filter(|e| e.demonstration && !e.states.is_empty())
+        .count();
+    crate::experiment::run::check_results_memory(
+        n_demos,
+        experiment.seed_range.len(),
+        experiment.strategies.len(),
+    )?;
     timings.read_secs = t.elapsed().as_secs_f64();
 
     let t = Instant::now();

@@ -150,6 +150,11 @@ impl DiscretiseParams {
                 if let Some(v) = q.iter().find(|v| !v.is_finite()) {
                     return bad("goal", *v, "joint positions must be finite (rad)");
                 }
+                // The samples' bound: beyond it every component's log-density is -inf and the
+                // goal would silently become state 0.
+                if let Some(v) = q.iter().find(|v| v.abs() > MAX_ABS_JOINT_RAD) {
+                    return bad("goal", *v, "joint positions must be within +-100 rad");
+                }
             }
         }
         Ok(())

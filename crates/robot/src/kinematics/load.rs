@@ -394,6 +394,8 @@ fn check_link(link: &urdf_rs::Link) -> Result<(), KinematicsError> {
 fn check_joint(joint: &urdf_rs::Joint) -> Result<(), KinematicsError> {
     urdf_pose(&joint.name, &joint.origin)?;
     let element = format!("<joint name=\"{}\">", joint.name);
+    // The same bound as every other origin: rapier's f32 world turns 1e20 m into inf.
+    finite_pose(&element, &joint.origin)?;
     let a = joint.axis.xyz.0;
     let moves = matches!(
         joint.joint_type,
