@@ -27,7 +27,7 @@ fn partials() -> MutexGuard<'static, Vec<PathBuf>> {
 }
 
 /// The temporary name used while `path` is being written.
-pub fn temporary_path(path: &Path) -> PathBuf {
+fn temporary_path(path: &Path) -> PathBuf {
     path.with_file_name(format!("{}{}", partial_prefix(path), std::process::id()))
 }
 
@@ -96,11 +96,6 @@ impl PendingFile {
     /// The temporary file being written, `None` when writing in place.
     pub fn temporary(&self) -> Option<&Path> {
         self.tmp.as_deref()
-    }
-
-    /// What is being written, for error messages: the temporary file, or the destination.
-    pub fn written(&self) -> &Path {
-        self.tmp.as_deref().unwrap_or(&self.path)
     }
 
     /// Flush `file` (which [`PendingFile::create`] returned, fully written) to disk and rename
@@ -252,13 +247,17 @@ mod tests {
         fs::remove_dir_all(&dir).unwrap();
     }
 
+    #[cfg(unix)]
     #[test]
     fn stale_partials_of_dead_processes_are_removed_live_ones_kept() {
         let dir = scratch("stale");
         let out = dir.join("p.rrd");
         // PIDs above the kernel's limit (at most 2^22) never run.
         let dead = dir.join(".p.rrd.partial-999999999");
-        let live = dir.join(format!(".p.rrd.partial-{}", std::process::id()));
+        // Another process that runs while this test does: the one that started it.
+        let parent = std::os::unix::process::parent_id();
+        assert_ne!(parent, std::process::id());
+        let live = dir.join(format!(".p.rrd.partial-{parent}"));
         let other = dir.join(".q.rrd.partial-999999999");
         for p in [&dead, &live, &other] {
             fs::write(p, b"x").unwrap();
@@ -267,6 +266,11 @@ mod tests {
         if Path::new("/proc/self").exists() {
             assert!(!dead.exists(), "the dead process's partial file is removed");
         }
+        assert_eq!(
+            fs::read(&live).unwrap(),
+            b"x",
+            "a running process's partial file is kept"
+        );
         assert!(
             other.exists(),
             "another output's partial file is not ours to remove"

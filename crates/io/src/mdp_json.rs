@@ -14,7 +14,7 @@
 //! [`MemoryBudget`] ([`check_text_len`]); the declared `n_states`, `n_actions` and feature
 //! dimension must fit in the file's own length (every feature entry takes at least two bytes
 //! of text); every row is checked against them before the `[S, A, d]` table exists; and the
-//! tables that building and solving the MDP take ([`solve_bytes`]) must fit the budget.
+//! tables that building and solving the MDP take (`solve_bytes`) must fit the budget.
 
 use ndarray::Array3;
 use serde::{Deserialize, Serialize};
@@ -301,7 +301,7 @@ const BYTES_PER_PADDED_SLOT: u128 = 16;
 
 /// An upper estimate of the memory building an MDP of these sizes and solving it take, and
 /// which part dominates.
-pub fn solve_bytes(
+fn solve_bytes(
     n_states: usize,
     n_actions: usize,
     n_features: usize,
@@ -354,11 +354,6 @@ fn longest_row(transitions: &[(usize, usize, usize, f64)]) -> usize {
         .map(<[(usize, usize)]>::len)
         .max()
         .unwrap_or(0)
-}
-
-/// Check and build a parsed document within the default [`MemoryBudget`].
-pub fn from_json(raw: MdpJson) -> Result<MdpFile, MdpJsonError> {
-    from_json_with_budget(raw, MemoryBudget::default())
 }
 
 /// Check and build a parsed document: every row's length before the `[S, A, d]` table is

@@ -15,7 +15,7 @@
 //! their size when the viewer scales the scene, fit their tiles at about that size; where they
 //! would not (the overview), tiles carry colours and outlines only.
 //!
-//! Entity paths (every part sanitised by [`entity_part`]):
+//! Entity paths (every part sanitised by `entity_part`):
 //! - `atlas/<claim>/...`: a claim's heatmap (`tiles/0`, `outlines`, `significant`, `values`,
 //!   `rows`, `columns`, `scale`, `scale_labels`, `frame`); `overview/...`: every claim's;
 //! - `claims/<claim>/<cell>/{ratio,p_holm,holds}`: the numbers behind each tile, at step 0;
@@ -71,7 +71,6 @@ pub struct ClaimTile {
     pub ratio: f64,
     /// The paired test's p after Holm's correction over the sweep.
     pub p_holm: f64,
-    pub claimed: Claimed,
     pub verdict: Verdict,
 }
 
@@ -80,6 +79,8 @@ pub struct ClaimTile {
 pub struct ClaimRecord {
     /// `r-cirl < random`, `spirl-0.01 < batch (same steps)`, ...
     pub name: String,
+    /// The direction it asserts, in every cell.
+    pub claimed: Claimed,
     /// The cells where it was tested (any order; a cell without a tile shows as untested).
     pub tiles: Vec<ClaimTile>,
 }
@@ -169,7 +170,7 @@ const FRAME_RGB: [u8; 3] = [128, 128, 128];
 /// `s` as one entity path part: ASCII letters, digits, `-` and `.` kept, `<` and `>` spelled
 /// `lt` and `gt`, anything else a single `_`; never empty and never starting with `_` or `.`
 /// (rerun reserves `__`).
-pub fn entity_part(s: &str) -> String {
+fn entity_part(s: &str) -> String {
     let spelled = s.replace('<', " lt ").replace('>', " gt ");
     let mut out = String::with_capacity(spelled.len());
     for c in spelled.chars() {
@@ -203,7 +204,7 @@ fn unique(names: Vec<String>) -> Vec<String> {
 }
 
 /// The entity name of every cell, in order.
-pub fn cell_keys(cells: &[AtlasCell]) -> Vec<String> {
+fn cell_keys(cells: &[AtlasCell]) -> Vec<String> {
     unique(
         cells
             .iter()
@@ -223,7 +224,7 @@ pub fn cell_keys(cells: &[AtlasCell]) -> Vec<String> {
 }
 
 /// The entity name of every claim, in order.
-pub fn claim_keys(claims: &[ClaimRecord]) -> Vec<String> {
+fn claim_keys(claims: &[ClaimRecord]) -> Vec<String> {
     unique(claims.iter().map(|c| entity_part(&c.name)).collect())
 }
 
@@ -373,7 +374,7 @@ pub fn write(path: &Path, atlas: &AtlasRecord) -> anyhow::Result<()> {
             row_header: &atlas.row_header,
             groups: vec![group(atlas, claim, None)],
             values_on_tiles: true,
-            claimed: Some(claim.tiles.first().map_or(Claimed::Lower, |t| t.claimed)),
+            claimed: Some(claim.claimed),
         };
         log_heatmap(&recorder, &heatmap, &format!("atlas/{key}"))?;
         for t in &claim.tiles {
@@ -423,6 +424,8 @@ struct Heatmap<'a> {
 /// One claim's columns: a tile per row and column, row-major; `None` = not tested there.
 struct Group<'a> {
     title: Option<&'a str>,
+    /// The claim's direction, which the tiles' colours are oriented to.
+    claimed: Claimed,
     columns: &'a [String],
     tiles: Vec<Option<&'a ClaimTile>>,
 }
@@ -439,17 +442,19 @@ fn group<'a>(atlas: &'a AtlasRecord, claim: &'a ClaimRecord, title: Option<&'a s
     }
     Group {
         title,
+        claimed: claim.claimed,
         columns: &atlas.columns,
         tiles,
     }
 }
 
-/// What a tile shows: its colour, its label and the label's colour.
-fn tile_look(tile: Option<&ClaimTile>) -> ([u8; 3], String, [u8; 3]) {
+/// What a tile of a claim in direction `claimed` shows: its colour, its label and the label's
+/// colour.
+fn tile_look(tile: Option<&ClaimTile>, claimed: Claimed) -> ([u8; 3], String, [u8; 3]) {
     match tile {
         None => (UNTESTED_RGB, "–".to_string(), TEXT_RGB),
         Some(t) => (
-            effect_rgb(t.ratio, t.claimed),
+            effect_rgb(t.ratio, claimed),
             format!("{} {}", ratio_text(t.ratio), t.verdict.mark()),
             match t.verdict {
                 Verdict::Holds => HOLDS_TEXT_RGB,
@@ -518,8 +523,8 @@ fn layout(h: &Heatmap) -> Layout {
     let widest = h
         .groups
         .iter()
-        .flat_map(|g| g.tiles.iter())
-        .map(|t| text_px(&tile_look(*t).1))
+        .flat_map(|g| g.tiles.iter().map(|t| tile_look(*t, g.claimed).1))
+        .map(|text| text_px(&text))
         .fold(0.0, f64::max);
     let mut group_x = Vec::with_capacity(h.groups.len());
     let mut x = 0.0;
@@ -583,7 +588,7 @@ fn log_heatmap(recorder: &Recorder, h: &Heatmap, base: &str) -> anyhow::Result<(
         for r in 0..n_rows {
             for c in 0..n_cols {
                 let tile = group.tiles.get(r * n_cols + c).copied().flatten();
-                let (fill, text, text_rgb) = tile_look(tile);
+                let (fill, text, text_rgb) = tile_look(tile, group.claimed);
                 pixels.extend_from_slice(&fill);
                 let (x, y) = (x0 + c as f64 * l.tile_w, r as f64 * l.tile_h);
                 outline_mins.push([f(x), f(y)]);
@@ -920,7 +925,6 @@ mod tests {
             cell: 0,
             ratio: 0.61,
             p_holm: 0.01,
-            claimed: Claimed::Lower,
             verdict: Verdict::Holds,
         };
         let heatmap = |rows: &[String], row_header: &'static str, n_groups: usize| {
@@ -930,6 +934,7 @@ mod tests {
                 groups: (0..n_groups)
                     .map(|_| Group {
                         title: Some("spirl-0.01 < batch (same steps)"),
+                        claimed: Claimed::Lower,
                         columns: &columns,
                         tiles: vec![Some(&tile); rows.len() * columns.len()],
                     })

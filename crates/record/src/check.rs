@@ -161,7 +161,7 @@ impl Expectation {
 }
 
 /// Levenshtein distance, for suggesting the entity paths closest to a missing one.
-pub fn edit_distance(a: &str, b: &str) -> usize {
+fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut prev: Vec<usize> = (0..=b.len()).collect();
     for (i, ca) in a.chars().enumerate() {

@@ -70,7 +70,7 @@ fn log_pose(
 }
 
 /// Entity path of an episode.
-pub fn episode_path(kind: EpisodeKind, id: u32) -> String {
+fn episode_path(kind: EpisodeKind, id: u32) -> String {
     match kind {
         EpisodeKind::Demonstration => format!("episodes/demo-{id:02}"),
         EpisodeKind::Exploration => format!("episodes/explore-{id:02}"),
@@ -100,7 +100,7 @@ pub fn blueprint() -> Blueprint {
 }
 
 /// Where the episodes sit on the shared clock: start offset of each, seconds.
-pub fn episode_offsets(session: &Session, gap_secs: f64) -> Vec<f64> {
+fn episode_offsets(session: &Session, gap_secs: f64) -> Vec<f64> {
     let mut t = 0.0;
     session
         .episodes
@@ -473,11 +473,12 @@ pub fn log_rollout_pairs(
         "rollouts/outcomes",
         &rerun::TextDocument::from_markdown(outcomes_markdown),
     )?;
+    let robot = urdf_rs::read_from_string(urdf_text).context("parsing the URDF for Rerun")?;
     let mut trees = Vec::new();
     for side in ["left", "right"] {
-        let robot = urdf_rs::read_from_string(urdf_text).context("parsing the URDF for Rerun")?;
         let prefix = format!("rollouts/{side}");
-        let tree = UrdfTree::new(robot, None, Some(rerun::EntityPath::from(prefix.as_str())))
+        let root = rerun::EntityPath::from(prefix.as_str());
+        let tree = UrdfTree::new(robot.clone(), None, Some(root))
             .context("building Rerun's URDF tree")?
             .with_frame_prefix(format!("{side}/"))
             .with_static_transform_entity(format!("{prefix}/tf_static"));

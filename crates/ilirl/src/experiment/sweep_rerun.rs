@@ -1,29 +1,15 @@
 //! A sweep's results to its atlas recording: the cells' claims, curves and the Markdown atlas
 //! handed to `ilirl_record::atlas` as plain data (rows and columns as `render_atlas` lays them
-//! out), and the output path checked before any work. Must not import `cli` or
-//! `robot_experiment`; all rerun code is `ilirl_record`'s.
+//! out). Must not import `cli` or `robot_experiment`; all rerun code is `ilirl_record`'s.
 
 use std::path::Path;
 
-use anyhow::Context;
 
 use super::spec::SweepSpec;
 use super::sweep::CellResult;
-use ilirl_io::atomic::PendingFile;
 use ilirl_record::atlas::{
     self, AtlasCell, AtlasRecord, ClaimRecord, ClaimTile, Claimed, CurveRecord,
 };
-
-/// Check that a recording can be written at `path` (its directory can be made and a file
-/// created in it) before any work; nothing is left behind.
-pub fn check_out(path: &Path) -> anyhow::Result<()> {
-    let (pending, file) = PendingFile::create(path)
-        .with_context(|| format!("writing recording {}", path.display()))?;
-    drop(file);
-    // Dropping the guard removes its temporary file.
-    drop(pending);
-    Ok(())
-}
 
 /// The labels of a cell's axes other than the environment.
 fn row_labels(c: &CellResult) -> Vec<&(String, String)> {
@@ -122,17 +108,19 @@ pub fn atlas_record<'a>(
                 cell: i,
                 ratio: x.ratio,
                 p_holm: x.p_holm,
-                claimed: if x.direction < 0.0 {
-                    Claimed::Lower
-                } else {
-                    Claimed::Higher
-                },
                 verdict: x.verdict(),
             };
             match claims.iter_mut().find(|r| r.name == x.name) {
                 Some(r) => r.tiles.push(tile),
                 None => claims.push(ClaimRecord {
                     name: x.name.clone(),
+                    // A claim's direction is part of its definition (`claims::cell_claims`):
+                    // the same in every cell.
+                    claimed: if x.direction < 0.0 {
+                        Claimed::Lower
+                    } else {
+                        Claimed::Higher
+                    },
                     tiles: vec![tile],
                 }),
             }

@@ -20,12 +20,12 @@ use super::McapError;
 
 /// A chunk may declare at most this many uncompressed bytes, or the file's length when that
 /// is larger (the same bound the reader puts on one record).
-pub const CHUNK_LIMIT_BYTES: u64 = 256 << 20;
+const CHUNK_LIMIT_BYTES: u64 = 256 << 20;
 /// All chunks together may decompress to at most this many bytes, or
 /// [`TOTAL_PER_FILE_BYTE`] times the file's length when that is larger.
-pub const TOTAL_LIMIT_BYTES: u64 = 1 << 30;
+const TOTAL_LIMIT_BYTES: u64 = 1 << 30;
 /// See [`TOTAL_LIMIT_BYTES`]: a generous compression ratio for joint states.
-pub const TOTAL_PER_FILE_BYTE: u64 = 64;
+const TOTAL_PER_FILE_BYTE: u64 = 64;
 
 /// What is wrong with one chunk.
 #[derive(Debug, thiserror::Error)]
@@ -36,7 +36,8 @@ pub enum ChunkProblem {
     /// The declared uncompressed size is above the limit.
     #[error(
         "it declares {uncompressed_size} bytes uncompressed, above the limit of {limit} \
-         (256 MiB or the file's length, whichever is larger)"
+         ({} MiB or the file's length, whichever is larger)",
+        CHUNK_LIMIT_BYTES >> 20
     )]
     TooLarge {
         /// The chunk's `uncompressed_size`.
@@ -47,7 +48,9 @@ pub enum ChunkProblem {
     /// The chunks so far declare more uncompressed bytes than the file can plausibly hold.
     #[error(
         "the chunks up to it declare {total} bytes uncompressed, above the limit of {limit} \
-         (1 GiB or 64 times the file's length, whichever is larger)"
+         ({} GiB or {} times the file's length, whichever is larger)",
+        TOTAL_LIMIT_BYTES >> 30,
+        TOTAL_PER_FILE_BYTE
     )]
     TotalTooLarge {
         /// Sum of `uncompressed_size` up to and including this chunk.
@@ -120,8 +123,14 @@ impl<'a> Fields<'a> {
         Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
     }
     fn u64(&mut self) -> Option<u64> {
-        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
+        le_u64(self.take(8)?, 0)
     }
+}
+
+/// The little-endian `u64` at byte `at` of `bytes`, `None` when fewer than 8 bytes are there.
+pub(super) fn le_u64(bytes: &[u8], at: usize) -> Option<u64> {
+    let b: [u8; 8] = bytes.get(at..at.checked_add(8)?)?.try_into().ok()?;
+    Some(u64::from_le_bytes(b))
 }
 
 struct Chunk<'a> {
@@ -238,16 +247,14 @@ fn check_chunk(chunk: &Chunk, limit: u64) -> Result<(), ChunkProblem> {
 fn check_records(records: &[u8]) -> Result<(), ChunkProblem> {
     let mut at = 0usize;
     while at < records.len() {
-        let Some(header) = records.get(at..at + 9) else {
+        // The opcode byte, then the length.
+        let Some(len) = le_u64(records, at + 1) else {
             return Err(ChunkProblem::RecordOverrun {
                 at,
                 len: 9,
                 remaining: records.len() - at,
             });
         };
-        let mut len_bytes = [0u8; 8];
-        len_bytes.copy_from_slice(&header[1..9]);
-        let len = u64::from_le_bytes(len_bytes);
         let remaining = records.len() - at - 9;
         match usize::try_from(len) {
             Ok(n) if n <= remaining => at += 9 + n,

@@ -23,7 +23,7 @@ mod msgs;
 mod read;
 mod write;
 
-pub use chunks::{CHUNK_LIMIT_BYTES, ChunkProblem, TOTAL_LIMIT_BYTES, TOTAL_PER_FILE_BYTE};
+pub use chunks::ChunkProblem;
 pub use msgs::{joint_state_schema, offered_qos_profiles, pose_stamped_schema};
 pub use read::{decode, decode_with, read_file, read_file_with};
 pub use write::{encode, write_file};

@@ -21,6 +21,25 @@ struct ChannelInfo {
     message_encoding: String,
 }
 
+impl ChannelInfo {
+    /// A `sensor_msgs/msg/JointState` channel in CDR, on any topic.
+    fn is_joint_state(&self) -> bool {
+        self.schema_name == JOINT_STATE_SCHEMA && self.message_encoding == MESSAGE_ENCODING
+    }
+
+    /// The `/ball_pose` channel: `geometry_msgs/msg/PoseStamped` in CDR.
+    fn is_ball_pose(&self) -> bool {
+        self.topic == BALL_POSE_TOPIC
+            && self.schema_name == POSE_STAMPED_SCHEMA
+            && self.message_encoding == MESSAGE_ENCODING
+    }
+
+    /// Whether [`decode_with`] reads this channel's messages.
+    fn is_read(&self) -> bool {
+        self.is_joint_state() || self.is_ball_pose()
+    }
+}
+
 struct RawMessage {
     channel_id: u16,
     log_time: u64,
@@ -31,12 +50,14 @@ struct RawMessage {
 struct Contents {
     schemas: BTreeMap<u16, String>,
     channels: BTreeMap<u16, ChannelInfo>,
+    /// The messages of the channels [`ChannelInfo::is_read`] selects, in file order.
     messages: Vec<RawMessage>,
     metadata: Vec<records::Metadata>,
 }
 
 /// Read every record, decompressing chunks (after [`super::chunks::check_chunks`]) and checking
-/// chunk, data and summary CRCs.
+/// chunk, data and summary CRCs. Only the messages of the channels the readers use are kept
+/// (a bag's camera or point-cloud topics would otherwise be copied whole).
 fn scan(bytes: &[u8]) -> Result<Contents, McapError> {
     use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
     // Damaged chunks first: mcap's streaming decompression can spin on them (`chunks`).
@@ -80,11 +101,20 @@ fn scan(bytes: &[u8]) -> Result<Contents, McapError> {
                         });
                     }
                     Record::Message { header, data } => {
-                        contents.messages.push(RawMessage {
-                            channel_id: header.channel_id,
-                            log_time: header.log_time,
-                            data: data.into_owned(),
-                        });
+                        // A channel keeps its first record (`or_insert` above), so a known
+                        // channel is decided for good; a message ahead of its channel record
+                        // is kept until the end decides it.
+                        let wanted = contents
+                            .channels
+                            .get(&header.channel_id)
+                            .is_none_or(ChannelInfo::is_read);
+                        if wanted {
+                            contents.messages.push(RawMessage {
+                                channel_id: header.channel_id,
+                                log_time: header.log_time,
+                                data: data.into_owned(),
+                            });
+                        }
                     }
                     Record::Metadata(m) => contents.metadata.push(m),
                     _ => {}
@@ -92,6 +122,12 @@ fn scan(bytes: &[u8]) -> Result<Contents, McapError> {
             }
         }
     }
+    let channels = &contents.channels;
+    contents.messages.retain(|m| {
+        channels
+            .get(&m.channel_id)
+            .is_some_and(ChannelInfo::is_read)
+    });
     Ok(contents)
 }
 
@@ -125,8 +161,6 @@ fn stamp_ns(
     Ok(sec * 1_000_000_000 + u64::from(nanosec))
 }
 
-/// One decoded JointState message: the requested joints it names (by index into the
-/// requested names) with their position and, when present, velocity and effort.
 /// One joint's values in one message.
 #[derive(Debug, Clone, Copy)]
 struct Seen {
@@ -153,6 +187,8 @@ fn sample_of(stamp_ns: u64, seen: &[Seen]) -> JointSample {
     }
 }
 
+/// One decoded JointState message: the requested joints it names (by index into the
+/// requested names) with their position and, when present, velocity and effort.
 struct Partial {
     stamp_ns: u64,
     /// `(requested joint index, value)` of each requested joint it names.
@@ -194,6 +230,7 @@ fn decode_message(
             });
         }
     }
+    let stamp_ns = stamp_ns(&js.header.stamp, msg.log_time, topic, index)?;
     let mut joints = Vec::with_capacity(joint_names.len());
     for (j, &joint) in joint_names.iter().enumerate() {
         let Some(&i) = by_name.get(joint) else {
@@ -221,30 +258,17 @@ fn decode_message(
         }
         joints.push((
             j,
-            (
-                value,
-                js.velocity.get(i).copied(),
-                js.effort.get(i).copied(),
-            ),
+            Seen {
+                stamp_ns,
+                position: value,
+                velocity: js.velocity.get(i).copied(),
+                effort: js.effort.get(i).copied(),
+            },
         ));
     }
-    let stamp_ns = stamp_ns(&js.header.stamp, msg.log_time, topic, index)?;
     Ok(Partial {
         stamp_ns,
-        joints: joints
-            .into_iter()
-            .map(|(j, (position, velocity, effort))| {
-                (
-                    j,
-                    Seen {
-                        stamp_ns,
-                        position,
-                        velocity,
-                        effort,
-                    },
-                )
-            })
-            .collect(),
+        joints,
         names: js.name,
     })
 }
@@ -405,13 +429,10 @@ pub fn decode_with(
     check_joint_names(joint_names)?;
     let contents = scan(bytes)?;
 
-    let is_joint = |c: &ChannelInfo| {
-        c.schema_name == JOINT_STATE_SCHEMA && c.message_encoding == MESSAGE_ENCODING
-    };
     let mut topics: Vec<&str> = contents
         .channels
         .values()
-        .filter(|c| is_joint(c))
+        .filter(|c| c.is_joint_state())
         .map(|c| c.topic.as_str())
         .collect();
     topics.sort_unstable();
@@ -429,7 +450,7 @@ pub fn decode_with(
         contents
             .channels
             .iter()
-            .filter(|(_, c)| is_joint(c) && c.topic == topic)
+            .filter(|(_, c)| c.is_joint_state() && c.topic == topic)
             .map(|(id, _)| *id)
             .collect()
     };
@@ -489,11 +510,7 @@ pub fn decode_with(
     let ball_ids: Vec<u16> = contents
         .channels
         .iter()
-        .filter(|(_, c)| {
-            c.topic == BALL_POSE_TOPIC
-                && c.schema_name == POSE_STAMPED_SCHEMA
-                && c.message_encoding == MESSAGE_ENCODING
-        })
+        .filter(|(_, c)| c.is_ball_pose())
         .map(|(id, _)| *id)
         .collect();
     let ball = messages_of(&contents, &ball_ids)
@@ -573,4 +590,55 @@ pub fn read_file_with(
         path: path.to_owned(),
         error,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_the_messages_of_channels_read_are_kept() {
+        let mut w = mcap::WriteOptions::new()
+            .profile("ros2")
+            .create(std::io::Cursor::new(Vec::new()))
+            .unwrap();
+        let joint = w.add_schema(JOINT_STATE_SCHEMA, "ros2msg", b"").unwrap();
+        let pose = w.add_schema(POSE_STAMPED_SCHEMA, "ros2msg", b"").unwrap();
+        let image = w
+            .add_schema("sensor_msgs/msg/Image", "ros2msg", b"")
+            .unwrap();
+        let none = BTreeMap::new();
+        let channels = [
+            (joint, "/joint_states", MESSAGE_ENCODING, true),
+            (joint, "/gripper/joint_states", MESSAGE_ENCODING, true),
+            (joint, "/joint_states_json", "json", false),
+            (pose, BALL_POSE_TOPIC, MESSAGE_ENCODING, true),
+            (pose, "/cup_pose", MESSAGE_ENCODING, false),
+            (image, "/camera/image_raw", MESSAGE_ENCODING, false),
+        ];
+        let mut kept = Vec::new();
+        for (k, &(schema, topic, encoding, read)) in channels.iter().enumerate() {
+            let id = w.add_channel(schema, topic, encoding, &none).unwrap();
+            let header = mcap::records::MessageHeader {
+                channel_id: id,
+                sequence: k as u32,
+                log_time: k as u64,
+                publish_time: k as u64,
+            };
+            w.write_to_known_channel(&header, &[k as u8; 64]).unwrap();
+            if read {
+                kept.push((id, vec![k as u8; 64]));
+            }
+        }
+        w.finish().unwrap();
+        let bytes = w.into_inner().into_inner();
+        let contents = scan(&bytes).unwrap();
+        assert_eq!(contents.channels.len(), channels.len());
+        let got: Vec<(u16, Vec<u8>)> = contents
+            .messages
+            .iter()
+            .map(|m| (m.channel_id, m.data.clone()))
+            .collect();
+        assert_eq!(got, kept);
+    }
 }

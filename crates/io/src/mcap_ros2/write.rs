@@ -7,6 +7,7 @@ use std::path::Path;
 use anyhow::Context;
 use mcap::records::{self, MessageHeader};
 
+use super::chunks::le_u64;
 use super::msgs::{self, Header, JointState, Point, Pose, PoseStamped, Quaternion};
 use super::{
     BALL_POSE_TOPIC, EPISODE_METADATA_PREFIX, Episode, EpisodeMeta, JOINT_STATE_SCHEMA,
@@ -315,10 +316,10 @@ fn canonicalise_summary(bytes: &mut [u8]) -> Result<(), McapError> {
         .checked_sub(mcap::MAGIC.len() + FOOTER_RECORD_LEN)
         .ok_or(bad("file too short"))?;
     let footer = &bytes[footer_start..footer_start + FOOTER_RECORD_LEN];
-    if footer[0] != 0x02 || read_u64(footer, 1) != Some(20) {
+    if footer[0] != 0x02 || le_u64(footer, 1) != Some(20) {
         return Err(bad("no footer record"));
     }
-    let summary_start = read_u64(footer, 9).ok_or(bad("footer"))?;
+    let summary_start = le_u64(footer, 9).ok_or(bad("footer"))?;
     if summary_start == 0 {
         return Ok(());
     }
@@ -332,7 +333,7 @@ fn canonicalise_summary(bytes: &mut [u8]) -> Result<(), McapError> {
     let mut pos = summary_start;
     while pos < footer_start {
         let opcode = bytes[pos];
-        let len = read_u64(bytes, pos + 1)
+        let len = le_u64(bytes, pos + 1)
             .and_then(|l| usize::try_from(l).ok())
             .ok_or(bad("record length"))?;
         let end = pos
@@ -372,9 +373,4 @@ fn canonicalise_summary(bytes: &mut [u8]) -> Result<(), McapError> {
         bytes[crc_at..crc_at + 4].copy_from_slice(&crc.to_le_bytes());
     }
     Ok(())
-}
-
-fn read_u64(bytes: &[u8], at: usize) -> Option<u64> {
-    let b: [u8; 8] = bytes.get(at..at.checked_add(8)?)?.try_into().ok()?;
-    Some(u64::from_le_bytes(b))
 }
