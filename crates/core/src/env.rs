@@ -39,6 +39,13 @@ pub enum EnvError {
     #[error("w_star_scale = {value} is invalid: expected a finite number > 0 (||w*||_1)")]
     WStarScale { value: f64 },
     #[error(
+        "w_star_scale = {scale} cannot rescale w*: ||w*||_1 = {l1}, expected a finite number > 0 \
+         (are the true weights all zero, or not finite?)"
+    )]
+    WStarRescale { scale: f64, l1: f64 },
+    #[error("{name} = {value} is invalid: expected a probability in [0, 1]")]
+    Variant { name: &'static str, value: f64 },
+    #[error(
         "horizon = {value} is invalid: expected 1 to {MAX_HORIZON} steps (or infinite: the \
          discounted sum to f64's resolution)"
     )]
@@ -133,6 +140,17 @@ pub struct Variant {
 }
 
 impl Variant {
+    /// The variant, or an error naming the first of `suboptimal` and `slip` outside [0, 1]
+    /// (or NaN).
+    pub fn check(self) -> Result<Variant, EnvError> {
+        for (name, value) in [("suboptimal", self.suboptimal), ("slip", self.slip)] {
+            if !(0.0..=1.0).contains(&value) {
+                return Err(EnvError::Variant { name, value });
+            }
+        }
+        Ok(self)
+    }
+
     pub fn label(&self) -> String {
         let mut parts = Vec::new();
         if self.suboptimal > 0.0 {
@@ -209,23 +227,8 @@ pub struct Choices {
 impl Choices {
     /// The choices, or an error naming the first impossible one for `env`.
     pub fn check(self, env: EnvName) -> Result<Choices, EnvError> {
+        self.check_scalars(env)?;
         let grid = env.grid_map().is_some();
-        if !grid && self.features != Features::Rbf16 {
-            return Err(EnvError::Features {
-                env: env.name(),
-                features: self.features.name(),
-            });
-        }
-        if let Some(value) = self.w_star_scale
-            && !(value.is_finite() && value > 0.0)
-        {
-            return Err(EnvError::WStarScale { value });
-        }
-        if let Some(Horizon::Finite(value)) = self.horizon
-            && !(1..=MAX_HORIZON).contains(&value)
-        {
-            return Err(EnvError::Horizon { value });
-        }
         let n_states = if grid {
             grid::SIZE * grid::SIZE
         } else {
@@ -260,6 +263,50 @@ impl Choices {
         }
         Ok(self)
     }
+
+    /// The checks that do not depend on the environment's states: features other than the
+    /// default only on a gridworld, `w_star_scale` finite and > 0, a finite horizon of 1 to
+    /// [`MAX_HORIZON`] steps.
+    fn check_scalars(&self, env: EnvName) -> Result<(), EnvError> {
+        if env.grid_map().is_none() && self.features != Features::Rbf16 {
+            return Err(EnvError::Features {
+                env: env.name(),
+                features: self.features.name(),
+            });
+        }
+        if let Some(value) = self.w_star_scale
+            && !(value.is_finite() && value > 0.0)
+        {
+            return Err(EnvError::WStarScale { value });
+        }
+        if let Some(Horizon::Finite(value)) = self.horizon {
+            check_horizon(value)?;
+        }
+        Ok(())
+    }
+}
+
+/// A finite horizon of 1 to [`MAX_HORIZON`] steps.
+fn check_horizon(value: usize) -> Result<usize, EnvError> {
+    if (1..=MAX_HORIZON).contains(&value) {
+        Ok(value)
+    } else {
+        Err(EnvError::Horizon { value })
+    }
+}
+
+/// w* rescaled to ||w*||_1 = `scale` (w* as it is for `None`): each weight x / ||w*||_1 *
+/// `scale`. An ||w*||_1 of 0, or a rescaled weight that is not finite, is an error.
+fn rescale_w_star(w_star: Vec<f64>, scale: Option<f64>) -> Result<Vec<f64>, EnvError> {
+    let Some(scale) = scale else {
+        return Ok(w_star);
+    };
+    let l1: f64 = w_star.iter().map(|x| x.abs()).sum();
+    let rescaled: Vec<f64> = w_star.iter().map(|x| x / l1 * scale).collect();
+    if l1 == 0.0 || rescaled.iter().any(|x| !x.is_finite()) {
+        return Err(EnvError::WStarRescale { scale, l1 });
+    }
+    Ok(rescaled)
 }
 
 /// k with k^2 = `count` and 1 <= k <= 20.
@@ -291,7 +338,8 @@ pub fn build_task(
     build_task_with(env, variant, &Choices::default(), soft_vi, seed)
 }
 
-/// Build the task of `env` in `variant` with `choices` (checked first, [`Choices::check`]).
+/// Build the task of `env` in `variant` with `choices` (both checked first, [`Variant::check`]
+/// and [`Choices::check`]).
 /// The hard expert's demonstrations are drawn from the stream "demos" of `seed`, the soft
 /// expert's from "soft-demos", random starts from "demo-starts".
 pub fn build_task_with(
@@ -310,6 +358,7 @@ pub fn build_task_with(
         }
         _ => {}
     }
+    let variant = variant.check()?;
     let choices = choices.check(env)?;
     let (mdp, w_star, standard, horizon) = match env.grid_map() {
         Some(map) => (
@@ -340,13 +389,7 @@ pub fn build_task_with(
     } else {
         starting_uniformly(&mdp, &starts)?
     };
-    let w_star = match choices.w_star_scale {
-        None => w_star,
-        Some(scale) => {
-            let l1: f64 = w_star.iter().map(|x| x.abs()).sum();
-            w_star.iter().map(|x| x / l1 * scale).collect()
-        }
-    };
+    let w_star = rescale_w_star(w_star, choices.w_star_scale)?;
     let horizon = match choices.horizon {
         None => horizon,
         Some(Horizon::Finite(h)) => h,
@@ -357,13 +400,13 @@ pub fn build_task_with(
     } else {
         mdp
     };
-    let sampling = Sampling {
+    let plan = DemoPlan {
         starts: &starts,
         horizon,
-        variant,
+        random_action_prob: variant.suboptimal,
         expert: choices.expert,
     };
-    sample_task(mdp, w_star, &sampling, soft_vi, seed).map_err(|source| EnvError::Task {
+    sample_task(mdp, w_star, plan, soft_vi, seed).map_err(|source| EnvError::Task {
         env: env.name(),
         source,
     })
@@ -387,35 +430,20 @@ fn starting_uniformly(mdp: &Mdp, starts: &[usize]) -> Result<Mdp, MdpError> {
     mdp.with_start(start)
 }
 
-/// How a task's demonstrations are sampled: one per start, `horizon` steps, by `expert`, with
-/// `variant`'s random actions.
-struct Sampling<'a> {
-    starts: &'a [usize],
-    horizon: usize,
-    variant: Variant,
-    expert: Expert,
-}
-
-/// The task whose demonstrations `sampling` describes, drawn from the stream "demos" (hard
+/// The task whose demonstrations `plan` describes, drawn from the stream "demos" (hard
 /// expert) or "soft-demos" (soft expert) of `seed`.
 fn sample_task(
     mdp: Mdp,
     w_star: Vec<f64>,
-    sampling: &Sampling<'_>,
+    plan: DemoPlan<'_>,
     soft_vi: SoftVi,
     seed: u64,
 ) -> Result<Task, IrlError> {
-    let stream = match sampling.expert {
+    let stream = match plan.expert {
         Expert::Hard => "demos",
         Expert::Soft => "soft-demos",
     };
     let mut rng = seed::stream(seed, stream, 0);
-    let plan = DemoPlan {
-        starts: sampling.starts,
-        horizon: sampling.horizon,
-        random_action_prob: sampling.variant.suboptimal,
-        expert: sampling.expert,
-    };
     Task::sample(mdp, w_star, plan, soft_vi, &mut rng)
 }
 
@@ -439,7 +467,8 @@ pub struct CustomMdp {
 /// would resample them (a horizon, a soft expert, demonstration starts, random actions) are
 /// errors. Without, demonstrations are sampled as for the built-in environments, from the
 /// stream "demos" of `seed` (hard expert) or "soft-demos" (soft expert). Features other than
-/// the default are an error (they are the gridworlds' choice).
+/// the default are an error (they are the gridworlds' choice). `variant` is checked first
+/// ([`Variant::check`]).
 pub fn build_custom_task(
     custom: CustomMdp,
     variant: Variant,
@@ -454,17 +483,8 @@ pub fn build_custom_task(
         demonstrations,
     } = custom;
     let bad = |m: String| Err(EnvError::Custom(m));
-    if choices.features != Features::Rbf16 {
-        return Err(EnvError::Features {
-            env: EnvName::Custom.name(),
-            features: choices.features.name(),
-        });
-    }
-    if let Some(value) = choices.w_star_scale
-        && !(value.is_finite() && value > 0.0)
-    {
-        return Err(EnvError::WStarScale { value });
-    }
+    let variant = variant.check()?;
+    choices.check_scalars(EnvName::Custom)?;
     if true_weights.len() != mdp.n_features() {
         return bad(format!(
             "true_weights has {} entries, the MDP {} features",
@@ -472,16 +492,7 @@ pub fn build_custom_task(
             mdp.n_features()
         ));
     }
-    let w_star = match choices.w_star_scale {
-        None => true_weights,
-        Some(scale) => {
-            let l1: f64 = true_weights.iter().map(|x| x.abs()).sum();
-            if l1 == 0.0 {
-                return bad("w_star_scale rescales ||w*||_1, but true_weights are all zero".into());
-            }
-            true_weights.iter().map(|x| x / l1 * scale).collect()
-        }
-    };
+    let w_star = rescale_w_star(true_weights, choices.w_star_scale)?;
     let mdp = if variant.slip > 0.0 {
         mdp.with_slip(variant.slip)?
     } else {
@@ -532,16 +543,16 @@ pub fn build_custom_task(
     } else {
         starting_uniformly(&mdp, &starts)?
     };
+    // (The MDP's own horizon; a chosen one is checked already.)
     let horizon = match choices.horizon.unwrap_or(horizon) {
-        Horizon::Finite(h) if (1..=MAX_HORIZON).contains(&h) => h,
-        Horizon::Finite(value) => return Err(EnvError::Horizon { value }),
+        Horizon::Finite(h) => check_horizon(h)?,
         Horizon::Infinite => resolved_steps(mdp.gamma()),
     };
-    let sampling = Sampling {
+    let plan = DemoPlan {
         starts: &starts,
         horizon,
-        variant,
+        random_action_prob: variant.suboptimal,
         expert: choices.expert,
     };
-    sample_task(mdp, w_star, &sampling, soft_vi, seed).map_err(task_error)
+    sample_task(mdp, w_star, plan, soft_vi, seed).map_err(task_error)
 }

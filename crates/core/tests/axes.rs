@@ -276,8 +276,9 @@ fn adam_and_adagrad_steps_match_a_hand_computation() {
     }
 }
 
-/// Every optimizer trains (the omniscient teacher through `preview`) and an impossible value
-/// is an error naming the field before any work.
+/// Every optimizer trains (the omniscient teacher through `preview`): the weights move from
+/// w0 and the final feature error is below w0's. An impossible value is an error naming the
+/// field before any work.
 #[test]
 fn every_optimizer_trains_and_bad_ones_are_refused() {
     let sv = soft_vi();
@@ -301,6 +302,15 @@ fn every_optimizer_trains_and_bad_ones_are_refused() {
             assert!(
                 h.feature_error.iter().all(|e| e.is_finite()),
                 "{rate:?} {s}"
+            );
+            assert_ne!(h.final_weights, w0, "{rate:?} {s}: the weights never moved");
+            let (first, last) = (
+                h.feature_error[0],
+                h.feature_error[h.feature_error.len() - 1],
+            );
+            assert!(
+                last < first,
+                "{rate:?} {s}: feature error {first} at w0, {last} at the end"
             );
         }
     }

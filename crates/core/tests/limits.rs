@@ -9,9 +9,7 @@ use ilirl_core::irl::occupancy::{
     try_feature_expectation, visitation_finite, visitation_infinite, visitation_series,
 };
 use ilirl_core::irl::soft_vi::{MAX_ITER_LIMIT, fill_policy_matrix};
-use ilirl_core::irl::{
-    IrlError, LearningRate, SoftMethod, SoftSolver, SoftViParams, optimal_policy,
-};
+use ilirl_core::irl::{IrlError, Optimizer, SoftMethod, SoftSolver, SoftViParams, optimal_policy};
 use ilirl_core::mdp::{Mdp, MdpBuilder, grid};
 use ilirl_core::seed;
 use ilirl_core::teach::train::MAX_MC_ROLLOUTS;
@@ -279,7 +277,7 @@ fn spirl_with_a_step_lost_in_rounding_finishes() {
     let config = TrainConfig {
         soft_vi: sv,
         estimate: FeatureEstimate::Exact,
-        rate: LearningRate::InverseT,
+        rate: Optimizer::InverseT,
         learner_start: LearnerStart::Minibatch,
         keep_weights: false,
         ..TrainConfig::default()
@@ -321,7 +319,7 @@ fn loop_parameters_are_validated() {
         let config = TrainConfig {
             soft_vi: sv,
             estimate: FeatureEstimate::MonteCarlo { rollouts },
-            rate: LearningRate::InverseT,
+            rate: Optimizer::InverseT,
             learner_start: LearnerStart::Minibatch,
             keep_weights: false,
             ..TrainConfig::default()
@@ -349,7 +347,7 @@ fn loop_parameters_are_validated() {
     let config = TrainConfig {
         soft_vi: sv,
         estimate: FeatureEstimate::Exact,
-        rate: LearningRate::InverseT,
+        rate: Optimizer::InverseT,
         learner_start: LearnerStart::Minibatch,
         keep_weights: false,
         ..TrainConfig::default()

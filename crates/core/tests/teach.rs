@@ -1,7 +1,15 @@
-use ilirl_core::env::{EnvName, Variant, build_task};
-use ilirl_core::irl::{LearningRate, SoftViParams};
+use ilirl_core::env::{
+    Choices, CustomMdp, EnvError, EnvName, Variant, build_custom_task, build_task,
+};
+use ilirl_core::irl::{Horizon, IrlError, Optimizer, SoftViParams};
+use ilirl_core::mdp::{MdpBuilder, MdpError, Trajectory};
 use ilirl_core::seed;
-use ilirl_core::teach::{FeatureEstimate, LearnerStart, Strategy, Teacher, TrainConfig, train};
+use ilirl_core::teach::{
+    FeatureEstimate, LearnerStart, Strategy, Task, Teacher, TrainConfig, train,
+};
+use ndarray::Array3;
+
+use crate::common::random_mdp;
 
 fn config() -> TrainConfig {
     TrainConfig {
@@ -12,7 +20,7 @@ fn config() -> TrainConfig {
         .check()
         .unwrap(),
         estimate: FeatureEstimate::Exact,
-        rate: LearningRate::InverseT,
+        rate: Optimizer::InverseT,
         learner_start: LearnerStart::Minibatch,
         keep_weights: false,
         ..TrainConfig::default()
@@ -172,4 +180,202 @@ fn suboptimal_and_slip_variants_change_the_demonstrations() {
     // The error target is the optimal policy, not the noisy demonstrations.
     assert_eq!(clean.expert_features, noisy.expert_features);
     assert_ne!(clean.expert_features, slip.expert_features);
+}
+
+/// Recorded demonstrations are checked before any work: an empty pool, an empty
+/// demonstration, a state or action out of range and an unavailable action are typed errors
+/// naming the demonstration and step (not panics later in training).
+#[test]
+fn recorded_demonstrations_are_checked() {
+    // Two states, two actions; action 1 is unavailable in state 1.
+    let mdp = MdpBuilder {
+        n_states: 2,
+        n_actions: 2,
+        gamma: 0.9,
+        features: Array3::from_shape_fn((2, 2, 2), |(s, a, k)| {
+            if (s, a) == (1, 1) {
+                0.0
+            } else {
+                (s + k) as f64
+            }
+        }),
+        transitions: vec![(0, 0, 0, 1.0), (0, 1, 1, 1.0), (1, 0, 0, 1.0)],
+        start: vec![1.0, 0.0],
+    }
+    .build()
+    .unwrap();
+    let sv = config().soft_vi;
+    let demo = |steps: &[(usize, usize)]| Trajectory {
+        steps: steps.to_vec(),
+    };
+    let from = |demos: Vec<Trajectory>| {
+        Task::from_demonstrations(mdp.clone(), vec![1.0, -1.0], demos, sv).map(|t| t.n_demos())
+    };
+    assert_eq!(from(vec![demo(&[(0, 1), (1, 0)]), demo(&[(0, 0)])]), Ok(2));
+    assert_eq!(from(Vec::new()), Err(IrlError::NoDemonstrations));
+    assert_eq!(
+        from(vec![demo(&[(0, 0)]), demo(&[])]),
+        Err(IrlError::EmptyDemonstration { index: 1 })
+    );
+    assert_eq!(
+        from(vec![demo(&[(0, 1), (2, 0)])]),
+        Err(IrlError::DemonstrationState {
+            index: 0,
+            step: 1,
+            state: 2,
+            n_states: 2
+        })
+    );
+    for (bad, action) in [((0, 2), 2), ((1, 1), 1)] {
+        let err = from(vec![demo(&[(0, 0)]), demo(&[(0, 1), bad])]).unwrap_err();
+        assert_eq!(
+            err,
+            IrlError::DemonstrationAction {
+                index: 1,
+                step: 1,
+                state: bad.0,
+                action,
+                n_actions: 2
+            }
+        );
+        assert!(err.to_string().contains("not available"), "{err}");
+    }
+}
+
+/// A variant's probabilities must lie in [0, 1]: the built-in and custom builders refuse
+/// others with the field's name (slip = 1.5 used to panic in `Mdp::with_slip`), and
+/// `with_slip` itself returns an error.
+#[test]
+fn impossible_variants_are_errors() {
+    let sv = config().soft_vi;
+    for (variant, field, value) in [
+        (
+            Variant {
+                suboptimal: 0.0,
+                slip: 1.5,
+            },
+            "slip",
+            1.5,
+        ),
+        (
+            Variant {
+                suboptimal: 0.0,
+                slip: -0.1,
+            },
+            "slip",
+            -0.1,
+        ),
+        (
+            Variant {
+                suboptimal: 1.5,
+                slip: 0.0,
+            },
+            "suboptimal",
+            1.5,
+        ),
+        (
+            Variant {
+                suboptimal: -0.5,
+                slip: 2.0,
+            },
+            "suboptimal",
+            -0.5,
+        ),
+    ] {
+        for err in [
+            build_task(EnvName::Grid1, variant, sv, 0).unwrap_err(),
+            build_custom_task(
+                custom(vec![1.0, -1.0, 0.5]),
+                variant,
+                &Choices::default(),
+                sv,
+                0,
+            )
+            .unwrap_err(),
+        ] {
+            match err {
+                EnvError::Variant { name, value: got } => {
+                    assert_eq!((name, got), (field, value), "{variant:?}")
+                }
+                other => panic!("{variant:?}: {other}"),
+            }
+        }
+    }
+    for nan in [
+        Variant {
+            suboptimal: f64::NAN,
+            slip: 0.0,
+        },
+        Variant {
+            suboptimal: 0.0,
+            slip: f64::NAN,
+        },
+    ] {
+        assert!(matches!(
+            build_task(EnvName::Hanoi, nan, sv, 0),
+            Err(EnvError::Variant { .. })
+        ));
+    }
+    // The edges are valid.
+    assert!(
+        Variant {
+            suboptimal: 1.0,
+            slip: 1.0
+        }
+        .check()
+        .is_ok()
+    );
+    let mdp = random_mdp(3, 4, 2, 3, 0.9);
+    for slip in [0.0, 1.0] {
+        assert!(mdp.with_slip(slip).is_ok());
+    }
+    for slip in [1.5, -1e-12, f64::NAN] {
+        assert!(
+            matches!(mdp.with_slip(slip), Err(MdpError::Slip { .. })),
+            "{slip}"
+        );
+    }
+}
+
+/// Rescaling ||w*||_1 needs a w* with a finite, non-zero norm: an all-zero w* is an error
+/// for a custom MDP (it would divide by zero), and a rescaled w* has the asked norm.
+#[test]
+fn rescaling_w_star_needs_a_non_zero_norm() {
+    let sv = config().soft_vi;
+    let choices = Choices {
+        w_star_scale: Some(2.0),
+        ..Choices::default()
+    };
+    let t = build_custom_task(
+        custom(vec![1.0, -1.0, 0.5]),
+        Variant::default(),
+        &choices,
+        sv,
+        0,
+    )
+    .unwrap();
+    let l1: f64 = t.true_weights.iter().map(|x| x.abs()).sum();
+    assert!((l1 - 2.0).abs() < 1e-12, "{l1}");
+    let err =
+        build_custom_task(custom(vec![0.0; 3]), Variant::default(), &choices, sv, 0).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            EnvError::WStarRescale {
+                scale: 2.0,
+                l1: 0.0
+            }
+        ),
+        "{err}"
+    );
+}
+
+/// A small custom MDP (4 states, 2 actions, 3 features) with w* = `w`, sampled demonstrations.
+fn custom(w: Vec<f64>) -> CustomMdp {
+    CustomMdp {
+        mdp: random_mdp(3, 4, 2, 3, 0.9),
+        horizon: Horizon::Finite(5),
+        true_weights: w,
+        demonstrations: Vec::new(),
+    }
 }

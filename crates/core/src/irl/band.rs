@@ -60,11 +60,6 @@ impl BandOrdering {
         (padded(self.kl), padded(self.ku))
     }
 
-    /// States in the ordering.
-    pub fn n_states(&self) -> usize {
-        self.perm.len()
-    }
-
     /// Bytes of the factors [`BandLu::new`] allocates: `n * (pl + 1 + pu)` doubles, saturating
     /// (the estimate is made before anything is allocated).
     pub fn lu_bytes(&self) -> u64 {

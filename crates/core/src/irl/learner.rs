@@ -46,10 +46,6 @@ pub enum Optimizer {
     },
 }
 
-/// The optimizer's name before it could step on more than a step size (kept for the callers
-/// that name `LearningRate::InverseT` or `LearningRate::Constant`).
-pub type LearningRate = Optimizer;
-
 /// AdaGrad's and Adam's default eps.
 pub const DEFAULT_EPS: f64 = 1e-8;
 
@@ -249,11 +245,6 @@ impl<'m> MaxEntLearner<'m> {
         self.steps
     }
 
-    /// The optimizer.
-    pub fn optimizer(&self) -> Optimizer {
-        self.rate
-    }
-
     /// Compute pi_wt by soft value iteration (warm-started from the previous solve).
     pub fn solve(&mut self) -> Result<&SoftSolver<'m>, IrlError> {
         self.solver.solve_weights(&self.w)?;
@@ -263,17 +254,6 @@ impl<'m> MaxEntLearner<'m> {
     /// The solver of the last [`MaxEntLearner::solve`].
     pub fn solver(&self) -> &SoftSolver<'m> {
         &self.solver
-    }
-
-    /// One gradient step with the minibatch's mu_Xi and the learner's mu_pi from the same
-    /// starts (g = mu_demos - mu_learner); returns eta of the step ([`Optimizer::eta`]).
-    pub fn step(&mut self, mu_demos: &[f64], mu_learner: &[f64]) -> Result<f64, IrlError> {
-        let grad: Vec<f64> = mu_demos
-            .iter()
-            .zip(mu_learner)
-            .map(|(d, l)| d - l)
-            .collect();
-        self.step_gradient(&grad)
     }
 
     /// One ascent step on the gradient `grad` (`[d]`) with the optimizer, updating its state;

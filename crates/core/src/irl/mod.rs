@@ -15,7 +15,7 @@ pub mod simd;
 pub mod soft_vi;
 pub mod transitions;
 
-pub use learner::{LearningRate, MaxEntLearner, Optimizer};
+pub use learner::{MaxEntLearner, Optimizer};
 pub use occupancy::Horizon;
 pub use soft_vi::{
     DeterministicPolicy, SoftMethod, SoftSolver, SoftVi, SoftViParams, optimal_policy,
@@ -57,4 +57,29 @@ pub enum IrlError {
     RewardLength { expected: usize, got: usize },
     #[error("weight vector has {got} entries, the MDP has {expected} features")]
     WeightLength { expected: usize, got: usize },
+    #[error("the pool of demonstrations is empty: a task needs at least one")]
+    NoDemonstrations,
+    #[error("demonstration {index} has no steps: each needs at least one (state, action) pair")]
+    EmptyDemonstration { index: usize },
+    #[error(
+        "demonstration {index}, step {step}: state {state} is out of range (the MDP has \
+         {n_states} states)"
+    )]
+    DemonstrationState {
+        index: usize,
+        step: usize,
+        state: usize,
+        n_states: usize,
+    },
+    #[error(
+        "demonstration {index}, step {step}: action {action} is not available in state {state} \
+         (the MDP has {n_actions} actions; an action is available where it has transitions)"
+    )]
+    DemonstrationAction {
+        index: usize,
+        step: usize,
+        state: usize,
+        action: usize,
+        n_actions: usize,
+    },
 }

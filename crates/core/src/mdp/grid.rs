@@ -15,8 +15,8 @@ use ndarray::{Array2, Array3};
 use super::{Mdp, MdpBuilder, MdpError};
 
 pub const SIZE: usize = 20;
+/// Actions 0..5: up, down, left, right, stay.
 pub const N_ACTIONS: usize = 5;
-pub const ACTION_NAMES: [&str; N_ACTIONS] = ["up", "down", "left", "right", "stay"];
 /// Blocks per side of the feature lattice; d = BLOCKS^2 = 16.
 pub const BLOCKS: usize = 4;
 pub const RBF_SIGMA_CELLS: f64 = 2.5;

@@ -65,6 +65,8 @@ pub enum MdpError {
     StartEntry { state: usize, p: f64 },
     #[error("start distribution sums to {sum}, not 1")]
     StartSum { sum: f64 },
+    #[error("slip = {slip} is invalid: expected a probability in [0, 1]")]
+    Slip { slip: f64 },
 }
 
 /// A validated tabular MDP. Transitions are stored sparsely, row by `(state, action)` pair; a
@@ -582,11 +584,11 @@ impl Mdp {
     /// The same MDP where, with probability `slip`, the move made is that of a uniformly random
     /// available action instead of the chosen one (the paper's stochastic transitions):
     /// T'(.|s,a) = (1 - slip) T(.|s,a) + slip * mean over available a' of T(.|s,a').
+    /// A slip outside [0, 1] (or NaN) is an error.
     pub fn with_slip(&self, slip: f64) -> Result<Mdp, MdpError> {
-        assert!(
-            (0.0..=1.0).contains(&slip),
-            "slip is validated by the caller"
-        );
+        if !(0.0..=1.0).contains(&slip) {
+            return Err(MdpError::Slip { slip });
+        }
         let mut entries = Vec::new();
         for s in 0..self.n_states {
             let avail: Vec<usize> = self.available_actions(s).collect();

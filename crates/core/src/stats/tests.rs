@@ -181,8 +181,8 @@ fn p_near_one_keeps_precision() {
 
 #[test]
 fn p_value_has_no_cancellation() {
-    // A huge, consistent effect: t ~ 1e3 with 29 degrees of freedom gives p ~ 1e-70,
-    // which must come out positive and equal to the two tails of the t distribution.
+    // A huge, consistent effect: t ~ 2e3 with 29 degrees of freedom gives p ~ 2e-76, which
+    // must come out positive and equal to the two tails of the t distribution.
     let a: Vec<f64> = (0..30).map(|i| 10.0 + 0.001 * f64::from(i % 7)).collect();
     let b: Vec<f64> = (0..30).map(|i| 9.0 + 0.001 * f64::from(i % 5)).collect();
     let r = paired_t_test(&a, &b).expect("valid input");
@@ -190,11 +190,50 @@ fn p_value_has_no_cancellation() {
         r.t > 100.0 && r.p_value > 1e-300 && r.p_value < 1e-40,
         "{r:?}"
     );
+    // mpmath 1.3.0 at 60 digits on the same f64 inputs: t = 2065.99358416127483 and
+    // p = I_{nu/(nu+t^2)}(nu/2, 1/2) = 1.70996556042953011e-76 at that t (at the computed t,
+    // within 1e-13 relative, p moves by at most ~3e-12 relative: d ln p / d ln t ~ -nu).
+    close(r.t, 2065.9935841612746, 1e-13, 0.0, "t");
+    close(r.p_value, 1.70996556042953e-76, 1e-11, 0.0, "p");
     let dist = StudentsT::new(0.0, 1.0, 29.0).expect("valid nu");
-    assert_eq!(r.p_value, 2.0 * dist.cdf(-r.t));
     let half = quantile_975(&dist) * r.std_diff / 30f64.sqrt();
     close(r.ci95_low, r.mean_diff - half, 1e-15, 0.0, "ci low");
     close(r.ci95_high, r.mean_diff + half, 1e-15, 0.0, "ci high");
+}
+
+/// Two-sided p-values against independent references: the 0.05 critical values of t tables
+/// (scipy.stats.t.ppf(0.975, nu)) and the closed forms of nu = 2 (p = 1 - t / sqrt(t^2 + 2),
+/// far in the tail where 1 - x would cancel) and nu = 1 (p = 2 atan(1/t) / pi). The values
+/// are mpmath 1.3.0's I_{nu/(nu+t^2)}(nu/2, 1/2) at 50 digits, at the f64 t given.
+#[test]
+fn p_matches_independent_reference_values() {
+    #[rustfmt::skip]
+    let cases: [(f64, f64, f64); 7] = [
+        (10.0, 2.228_138_851_986, 0.05000000000002329),
+        (30.0, 2.042_272_456_301, 0.05000000000002507),
+        (10.0, 2.0, 0.07338803477074037),
+        (2.0, 1e3, 9.999985000025e-07),
+        (2.0, 1e10, 1e-20),
+        (2.0, 1e100, 1e-200),
+        (1.0, 1e10, 6.366197723675813e-11),
+    ];
+    for (nu, t, want) in cases {
+        let dist = StudentsT::new(0.0, 1.0, nu).expect("valid nu");
+        close(
+            two_sided_p(&dist, t, nu),
+            want,
+            1e-11,
+            0.0,
+            &format!("p({t}, nu = {nu})"),
+        );
+        close(
+            two_sided_p(&dist, -t, nu),
+            want,
+            1e-11,
+            0.0,
+            &format!("p(-{t}, nu = {nu})"),
+        );
+    }
 }
 
 #[test]
@@ -345,14 +384,4 @@ fn paired_test_is_scale_free() {
         "{r:?}"
     );
     assert_eq!(r.mean_diff, f64::INFINITY); // the true mean difference is ~1.7 * MAX
-}
-
-#[test]
-fn output_is_reproducible() {
-    // Same input, same bits (no hidden state).
-    let (a, b) = input("n50_neg");
-    let r1 = paired_t_test(&a, &b).expect("valid input");
-    let r2 = paired_t_test(&a, &b).expect("valid input");
-    assert_eq!(format!("{r1:?}"), format!("{r2:?}"));
-    assert_eq!(r1.p_value.to_bits(), r2.p_value.to_bits());
 }

@@ -204,8 +204,9 @@ const LAMBDA_EXTRA_STEPS: usize = 64;
 /// for the smallest such k. When `step` is below f64's resolution at lambda's scale
 /// (lambda + step == lambda; a step of 1e-300), whole steps cannot be counted in f64: the
 /// exact lambda + k * step lies in [min_loss, min_loss + step) and rounds to `min_loss`,
-/// which is returned. The loop is bounded by [`LAMBDA_EXTRA_STEPS`] either way. A NaN
-/// `min_loss` comes back as NaN (the caller's error).
+/// which is returned. The loop is bounded by [`LAMBDA_EXTRA_STEPS`] either way. The result
+/// is never below `min_loss` (every return is lambda >= `min_loss`, grown >= `min_loss` or
+/// `min_loss` itself). A NaN `min_loss` comes back as NaN (the caller's error).
 pub fn grow_lambda(lambda: f64, step: f64, min_loss: f64) -> f64 {
     if min_loss <= lambda {
         return lambda;
@@ -225,19 +226,17 @@ pub fn grow_lambda(lambda: f64, step: f64, min_loss: f64) -> f64 {
     if grown >= min_loss { grown } else { min_loss }
 }
 
-/// w0 of seed index `i`: uniform in [-1, 1]^d from the stream "w0" (the default
-/// [`DEFAULT_W0_RANGE`] of [`initial_weights_in`], the same bits).
+/// w0 of seed index `i`: uniform in [-1, 1]^d from the stream "w0" ([`initial_weights_in`]
+/// at the default [`DEFAULT_W0_RANGE`]).
 pub fn initial_weights(seed: u64, i: usize, d: usize) -> Vec<f64> {
-    let mut rng = crate::seed::stream(seed, "w0", i as u64);
-    (0..d).map(|_| rng.gen_range(-1.0..1.0)).collect()
+    initial_weights_in(seed, i, d, DEFAULT_W0_RANGE).expect("DEFAULT_W0_RANGE = 1 is a valid range")
 }
 
 /// The default half-width a of w0's range, 1 (the paper's U[-1, 1]^d).
 pub const DEFAULT_W0_RANGE: f64 = 1.0;
 
 /// w0 of seed index `i`: uniform in [-a, a]^d from the stream "w0", `a` = `w0_range` > 0
-/// with 2a finite (the width of the range). At a = 1 these are [`initial_weights`]' bits (the same draws and the same
-/// arithmetic).
+/// with 2a finite (the width of the range); [`initial_weights`] is a = 1.
 pub fn initial_weights_in(
     seed: u64,
     i: usize,

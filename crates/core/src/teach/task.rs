@@ -81,30 +81,10 @@ pub struct Task {
 const TEACHER_TOL: f64 = 1e-11;
 
 impl Task {
-    /// Build a task: the expert's optimal policy by hard value iteration, one demonstration of
-    /// `horizon` steps from each of `starts`, with a fraction `random_action_prob` of random
-    /// actions (suboptimal demonstrations), sampled with `rng`.
-    pub fn new(
-        mdp: Mdp,
-        true_weights: Vec<f64>,
-        starts: &[usize],
-        horizon: usize,
-        random_action_prob: f64,
-        soft_vi: SoftVi,
-        rng: &mut impl Rng,
-    ) -> Result<Task, IrlError> {
-        let plan = DemoPlan {
-            starts,
-            horizon,
-            random_action_prob,
-            expert: Expert::Hard,
-        };
-        Self::sample(mdp, true_weights, plan, soft_vi, rng)
-    }
-
-    /// Build a task whose pool `plan` samples with `rng` (see [`DemoPlan`]); [`Task::new`] is
-    /// this with the hard expert. The error metrics' target is the feature expectation of
-    /// `plan.expert`'s policy from the MDP's start distribution over `plan.horizon`.
+    /// Build a task: the expert's optimal policy by hard value iteration, and the pool `plan`
+    /// samples with `rng` (see [`DemoPlan`]). The error metrics' target is the feature
+    /// expectation of `plan.expert`'s policy from the MDP's start distribution over
+    /// `plan.horizon`.
     pub fn sample(
         mdp: Mdp,
         true_weights: Vec<f64>,
@@ -143,13 +123,16 @@ impl Task {
     /// feature expectation is then the demonstrations' mean mu_Xi, which is what the paper's
     /// robot experiment measures the learner against, and the MDP's start distribution should
     /// be the demonstrations' start states. `expert` is still the hard-optimal policy under w*
-    /// (for reference and the omniscient teacher). Demonstrations must be non-empty.
+    /// (for reference and the omniscient teacher). The pool must hold at least one
+    /// demonstration, each of at least one step, every step an available (state, action) of
+    /// the MDP; anything else is an error.
     pub fn from_demonstrations(
         mdp: Mdp,
         true_weights: Vec<f64>,
         demos: Vec<Trajectory>,
         soft_vi: SoftVi,
     ) -> Result<Task, IrlError> {
+        check_demonstrations(&mdp, &demos)?;
         let reward = mdp.reward(&true_weights);
         let expert = optimal_policy(&mdp, &reward, soft_vi)?;
         let log_pi = teacher_log_policy(&mdp, &reward, soft_vi)?;
@@ -215,6 +198,39 @@ impl Task {
     pub fn n_demos(&self) -> usize {
         self.demos.len()
     }
+}
+
+/// Recorded demonstrations a task can use: at least one, each non-empty, every (state, action)
+/// in range and available in `mdp` (the first offending one is the error).
+fn check_demonstrations(mdp: &Mdp, demos: &[Trajectory]) -> Result<(), IrlError> {
+    if demos.is_empty() {
+        return Err(IrlError::NoDemonstrations);
+    }
+    for (index, demo) in demos.iter().enumerate() {
+        if demo.steps.is_empty() {
+            return Err(IrlError::EmptyDemonstration { index });
+        }
+        for (step, &(state, action)) in demo.steps.iter().enumerate() {
+            if state >= mdp.n_states() {
+                return Err(IrlError::DemonstrationState {
+                    index,
+                    step,
+                    state,
+                    n_states: mdp.n_states(),
+                });
+            }
+            if action >= mdp.n_actions() || !mdp.is_available(state, action) {
+                return Err(IrlError::DemonstrationAction {
+                    index,
+                    step,
+                    state,
+                    action,
+                    n_actions: mdp.n_actions(),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// log pi_w*(a|s) `[S * A]` of the teacher's soft policy, to near machine precision, so that

@@ -116,8 +116,7 @@ pub struct TrainConfig {
     pub soft_vi: SoftVi,
     /// How mu_pi_wt is computed, default exact.
     pub estimate: FeatureEstimate,
-    /// The optimizer ([`Optimizer`], also named `LearningRate`), default the paper's
-    /// eta_t = 1/t.
+    /// The optimizer ([`Optimizer`]), default the paper's eta_t = 1/t.
     pub rate: Optimizer,
     /// Where mu_pi_wt starts, default the minibatch's starts.
     pub learner_start: LearnerStart,
@@ -171,7 +170,7 @@ pub fn train(
             expected: "a finite number > 0",
         });
     }
-    config.rate.check()?;
+    // (The optimizer is checked by `MaxEntLearner::new`, each strategy's first work.)
     if let Strategy::SelfPaced { lambda_step } = strategy
         && !(lambda_step.is_finite() && lambda_step > 0.0)
     {
@@ -267,8 +266,9 @@ fn train_self_paced(
             });
         }
         let min = losses.iter().copied().fold(f64::INFINITY, f64::min);
-        // (`max`: lambda >= the smallest loss, so the step takes at least one demonstration.)
-        lambda = grow_lambda(lambda, lambda_step, min).max(min);
+        // (grow_lambda returns lambda >= the smallest loss, so the step takes at least one
+        // demonstration.)
+        lambda = grow_lambda(lambda, lambda_step, min);
         let mut taken = Vec::new();
         let mut kept = Vec::new();
         for (&i, &l) in remaining.iter().zip(&losses) {
@@ -314,6 +314,9 @@ struct OnlineRun<'t> {
     policy: Vec<f64>,
     /// P_pi_wt on the MDP's policy pattern, of the last [`OnlineRun::solve`].
     p_values: Vec<f64>,
+    /// mu_pi_wt from P0 at the last solve, when the omniscient teacher already computed it
+    /// for the step to take ([`global_features`]).
+    mu_global: Option<Vec<f64>>,
     history: History,
 }
 
@@ -332,6 +335,7 @@ impl<'t> OnlineRun<'t> {
             learner,
             policy: Vec::new(),
             p_values: vec![0.0; mdp.policy_pattern().1.len()],
+            mu_global: None,
             history,
         })
     }
@@ -341,6 +345,7 @@ impl<'t> OnlineRun<'t> {
         let solver = self.learner.solve()?;
         self.policy = solver.policy().to_vec();
         solver.policy_matrix(&mut self.p_values);
+        self.mu_global = None;
         Ok(())
     }
 
@@ -355,17 +360,24 @@ impl<'t> OnlineRun<'t> {
         let batch_start = learner_start_distribution(task, batch, config.learner_start);
         let same_start = batch_start.as_slice() == mdp.start();
         let exact = config.estimate == FeatureEstimate::Exact;
-        let starts: Vec<&[f64]> = if exact && !same_start {
-            vec![mdp.start(), &batch_start]
+        // mu_pi_wt from P0 (the errors' mu), and from the minibatch's starts when the exact
+        // estimate needs both (one propagation for the two).
+        let (mu_all, mu_batch) = if exact && !same_start {
+            let starts = [mdp.start(), batch_start.as_slice()];
+            let visits = visitation_finite(mdp, &self.p_values, &starts, task.horizon);
+            let mu_all = features_from_visitation(mdp, &self.policy, &visits[0]);
+            let mu_batch = features_from_visitation(mdp, &self.policy, &visits[1]);
+            (mu_all, Some(mu_batch))
         } else {
-            vec![mdp.start()]
+            let mu_all = self
+                .mu_global
+                .take()
+                .unwrap_or_else(|| global_features(task, &self.policy, &self.p_values));
+            (mu_all, None)
         };
-        let visits = visitation_finite(mdp, &self.p_values, &starts, task.horizon);
-        let mu_all = features_from_visitation(mdp, &self.policy, &visits[0]);
         record_errors(&mut self.history, task, config, &mu_all);
         let mu_learner = match config.estimate {
-            FeatureEstimate::Exact if same_start => mu_all,
-            FeatureEstimate::Exact => features_from_visitation(mdp, &self.policy, &visits[1]),
+            FeatureEstimate::Exact => mu_batch.unwrap_or(mu_all),
             FeatureEstimate::MonteCarlo { rollouts } => feature_expectation_mc(
                 mdp,
                 &self.policy,
@@ -388,22 +400,36 @@ impl<'t> OnlineRun<'t> {
     /// demonstration xi minimising ||w_{t+1}(xi) - w*||^2, w_{t+1}(xi) the learner's
     /// [`MaxEntLearner::preview`] of its step on xi (w_t + eta_t (mu_xi - mu_pi_wt) for SGD),
     /// with mu_pi_wt from xi's own start (or from P0 under [`LearnerStart::Global`]); the
-    /// first of equals. Needs a [`OnlineRun::solve`] at w_t first.
-    fn omniscient_choice(&self, remaining: &[usize]) -> usize {
+    /// first of equals. Needs a [`OnlineRun::solve`] at w_t first; under
+    /// [`LearnerStart::Global`] it keeps P0's mu_pi_wt for the [`OnlineRun::step`] that follows.
+    fn omniscient_choice(&mut self, remaining: &[usize]) -> usize {
         let (task, config) = (self.task, self.config);
         let mdp = &task.mdp;
-        let h = task.horizon;
-        let each = features_from_each_start(mdp, &self.policy, &self.p_values, h);
         let d = mdp.n_features();
-        let global = (config.learner_start == LearnerStart::Global).then(|| {
-            let visits = visitation_finite(mdp, &self.p_values, &[mdp.start()], h);
-            features_from_visitation(mdp, &self.policy, &visits[0])
-        });
+        // Under P0 every candidate's mu_pi_wt is the one the step then takes (kept for it);
+        // otherwise each candidate's comes from its own start.
+        let global = config.learner_start == LearnerStart::Global;
+        if global && self.mu_global.is_none() {
+            self.mu_global = Some(global_features(task, &self.policy, &self.p_values));
+        }
+        let each = if global {
+            Vec::new()
+        } else {
+            features_from_each_start(mdp, &self.policy, &self.p_values, task.horizon)
+        };
+        let learner_mu = |i: usize| -> &[f64] {
+            match self.mu_global.as_deref() {
+                Some(mu) if global => mu,
+                _ => {
+                    let s0 = task.demos[i]
+                        .start_state()
+                        .expect("demonstrations are not empty");
+                    &each[s0 * d..(s0 + 1) * d]
+                }
+            }
+        };
         let score = |i: usize| -> f64 {
-            let s0 = task.demos[i]
-                .start_state()
-                .expect("demonstrations are not empty");
-            let m = global.as_deref().unwrap_or(&each[s0 * d..(s0 + 1) * d]);
+            let m = learner_mu(i);
             let next = self
                 .learner
                 .preview(&gradient(task, config, &task.demo_features[i], m));
@@ -424,14 +450,21 @@ impl<'t> OnlineRun<'t> {
     /// Solve at w_T, measure both errors there, and close the history.
     fn finish(mut self) -> Result<History, IrlError> {
         self.solve()?;
-        let mdp = &self.task.mdp;
-        let visits = visitation_finite(mdp, &self.p_values, &[mdp.start()], self.task.horizon);
-        let mu = features_from_visitation(mdp, &self.policy, &visits[0]);
+        let mu = global_features(self.task, &self.policy, &self.p_values);
         record_errors(&mut self.history, self.task, self.config, &mu);
         self.history.final_weights = self.learner.weights().to_vec();
         self.history.solver_work = self.learner.solver().totals();
         Ok(self.history)
     }
+}
+
+/// mu_pi_wt from the MDP's start distribution P0 over the task's horizon, of the policy
+/// `policy` and its `p_values` (the errors' mu, and the learner's under
+/// [`LearnerStart::Global`]).
+fn global_features(task: &Task, policy: &[f64], p_values: &[f64]) -> Vec<f64> {
+    let mdp = &task.mdp;
+    let visits = visitation_finite(mdp, p_values, &[mdp.start()], task.horizon);
+    features_from_visitation(mdp, policy, &visits[0])
 }
 
 /// The start distribution of the learner's own mu_pi_wt for a minibatch: the demonstrations'

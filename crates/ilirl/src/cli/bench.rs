@@ -6,7 +6,7 @@ use clap::Args;
 
 use crate::experiment::run::{DEFAULT_TOL, initial_weights};
 use ilirl_core::env::{EnvName, Variant, build_task};
-use ilirl_core::irl::{LearningRate, SoftSolver, SoftViParams};
+use ilirl_core::irl::{Optimizer, SoftSolver, SoftViParams};
 use ilirl_core::seed;
 use ilirl_core::teach::{FeatureEstimate, LearnerStart, Strategy, Teacher, TrainConfig, train};
 
@@ -65,7 +65,7 @@ impl BenchArgs {
                 let config = TrainConfig {
                     soft_vi,
                     estimate: FeatureEstimate::Exact,
-                    rate: LearningRate::InverseT,
+                    rate: Optimizer::InverseT,
                     learner_start: start,
                     keep_weights: false,
                     ..TrainConfig::default()

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 use ilirl_core::env::{Choices, CustomMdp, EnvName, Variant, build_custom_task, build_task_with};
-use ilirl_core::irl::{LearningRate, SoftVi, SoftViParams};
+use ilirl_core::irl::{Optimizer, SoftVi, SoftViParams};
 use ilirl_core::seed;
 use ilirl_core::teach::train::MAX_MC_ROLLOUTS;
 use ilirl_core::teach::{
@@ -135,7 +135,7 @@ impl ExperimentParams {
             train: TrainConfig {
                 soft_vi,
                 estimate,
-                rate: LearningRate::InverseT,
+                rate: Optimizer::InverseT,
                 learner_start: self.learner_start,
                 keep_weights: self.keep_weights,
                 ..TrainConfig::default()
