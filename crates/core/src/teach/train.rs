@@ -51,6 +51,23 @@ pub enum LearnerStart {
     Global,
 }
 
+impl LearnerStart {
+    pub const ALL: [LearnerStart; 2] = [LearnerStart::Minibatch, LearnerStart::Global];
+
+    /// `minibatch` or `global`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LearnerStart::Minibatch => "minibatch",
+            LearnerStart::Global => "global",
+        }
+    }
+
+    /// The reading named `name` ([`LearnerStart::name`]).
+    pub fn parse(name: &str) -> Option<LearnerStart> {
+        LearnerStart::ALL.into_iter().find(|s| s.name() == name)
+    }
+}
+
 /// How feature expectations are normalised, in the learner's gradient and in the reported
 /// errors alike. The default is [`Normalise::None`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, PartialOrd, Ord, Hash)]

@@ -164,9 +164,6 @@ fn check_threads(threads: Option<usize>) -> anyhow::Result<Option<usize>> {
 }
 
 fn parse_learner_start(s: &str) -> Result<ilirl_core::teach::LearnerStart, String> {
-    match s {
-        "minibatch" => Ok(ilirl_core::teach::LearnerStart::Minibatch),
-        "global" => Ok(ilirl_core::teach::LearnerStart::Global),
-        _ => Err(format!("expected minibatch or global, got {s:?}")),
-    }
+    ilirl_core::teach::LearnerStart::parse(s)
+        .ok_or_else(|| format!("expected minibatch or global, got {s:?}"))
 }

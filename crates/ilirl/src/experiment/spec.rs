@@ -204,16 +204,20 @@ impl Axis {
                 }
                 Axis::Env(s.to_string())
             }
-            "learner_start" => Axis::LearnerStart(match text(v, "minibatch or global")? {
-                "minibatch" => LearnerStart::Minibatch,
-                "global" => LearnerStart::Global,
-                other => return Err(format!("{other:?}: expected minibatch or global")),
-            }),
-            "normalise" => Axis::Normalise(match text(v, "none or discount")? {
-                "none" => Normalise::None,
-                "discount" => Normalise::Discount,
-                other => return Err(format!("{other:?}: expected none or discount")),
-            }),
+            "learner_start" => {
+                let s = text(v, "minibatch or global")?;
+                Axis::LearnerStart(
+                    LearnerStart::parse(s)
+                        .ok_or_else(|| format!("{s:?}: expected minibatch or global"))?,
+                )
+            }
+            "normalise" => {
+                let s = text(v, "none or discount")?;
+                Axis::Normalise(
+                    Normalise::parse(s)
+                        .ok_or_else(|| format!("{s:?}: expected none or discount"))?,
+                )
+            }
             "error_scale" => Axis::ErrorScale(positive(v, "a factor on the reported errors")?),
             "expert" => {
                 let s = text(v, "hard or soft")?;

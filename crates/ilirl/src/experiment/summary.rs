@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use super::run::{Experiment, ExperimentResult, StrategyRuns};
 use ilirl_core::stats::{PairedTest, mean_std, paired_t_test};
-use ilirl_core::teach::{FeatureEstimate, LearnerStart, Strategy};
+use ilirl_core::teach::{FeatureEstimate, Strategy};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
@@ -205,10 +205,7 @@ pub fn summarise_runs(
             FeatureEstimate::Exact => None,
             FeatureEstimate::MonteCarlo { rollouts } => Some(rollouts),
         },
-        learner_start: match e.train.learner_start {
-            LearnerStart::Minibatch => "minibatch",
-            LearnerStart::Global => "global",
-        },
+        learner_start: e.train.learner_start.name(),
         n_demos,
         horizon,
         strategies,
