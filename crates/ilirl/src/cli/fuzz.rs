@@ -11,7 +11,9 @@
 //! is a panic. After a hang or an abort a new worker continues from the next input. Input `i`
 //! of a reader depends only on the seed, the reader and `i` (its own random stream), so each
 //! crash is reproduced by `--iteration i`, and its bytes are written to `--crashes DIR` (or
-//! printed in base64). Exit 0 when no input crashed, 1 when one did, 2 on a usage error.
+//! printed in base64). A panic while building an input is the fuzzer's own bug: it is reported
+//! as a harness error, that input is not run, and the run goes on. Exit 0 when no input crashed,
+//! 1 when one did, 2 on a usage error or a harness error (after the report).
 
 mod corpus;
 mod mutate;
@@ -441,17 +443,22 @@ fn worker(
     let mut shapes_seen = HashSet::new();
     let range = if replayed.is_some() { 0..1 } else { range };
     for i in range {
-        let bytes = match (&replayed, &inputs) {
+        // Building the input is the fuzzer's own code: a panic there is ours, reported as such,
+        // and the worker goes on with the next input.
+        let bytes = match caught(|| match (&replayed, &inputs) {
             (Some(b), _) => b.clone(),
             (None, Some(inputs)) => inputs.input(reader, seed, i).0,
             (None, None) => Vec::new(),
+        }) {
+            Ok(bytes) => bytes,
+            Err(text) => {
+                report(format_args!("g {i} {}", escape(&text)))?;
+                continue;
+            }
         };
         report(format_args!("s {i}"))?;
-        if let Ok(mut last) = LAST_PANIC.lock() {
-            *last = None;
-        }
         let started = Instant::now();
-        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| target.run(&bytes)));
+        let outcome = caught(|| target.run(&bytes));
         let nanos = started.elapsed().as_nanos();
         match outcome {
             Ok(Ok(())) => report(format_args!("o {i} {nanos}"))?,
@@ -467,19 +474,27 @@ fn worker(
                     u8::from(contained_panic(&message))
                 ))?;
             }
-            Err(payload) => {
-                let text = LAST_PANIC
-                    .lock()
-                    .ok()
-                    .and_then(|mut p| p.take())
-                    .or_else(|| payload.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "a panic without a message".to_string());
-                report(format_args!("p {i} {nanos} {}", escape(&text)))?;
-            }
+            Err(text) => report(format_args!("p {i} {nanos} {}", escape(&text)))?,
         }
     }
     report(format_args!("done {}", peak_rss_kib().unwrap_or(0)))?;
     Ok(())
+}
+
+/// Run `f`, catching a panic: its report (from the panic hook, else its message).
+fn caught<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    if let Ok(mut last) = LAST_PANIC.lock() {
+        *last = None;
+    }
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|payload| {
+        LAST_PANIC
+            .lock()
+            .ok()
+            .and_then(|mut p| p.take())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .or_else(|| payload.downcast_ref::<&str>().map(|s| (*s).to_string()))
+            .unwrap_or_else(|| "a panic without a message".to_string())
+    })
 }
 
 /// This process's peak resident memory (Linux), KiB.
@@ -555,7 +570,9 @@ struct ReaderStats {
     wall_secs: f64,
     slowest: (u64, f64),
     peak_rss_kib: u64,
-    workers: usize,
+    /// Inputs the fuzzer could not build (its own code panicked): iteration (`None` for a
+    /// `--replay` file) and the panic.
+    harness_errors: Vec<(Option<u64>, String)>,
 }
 
 enum Event {
@@ -633,7 +650,6 @@ fn run_reader(config: &FuzzConfig, reader: Reader) -> anyhow::Result<ReaderStats
     let mut dead = 0;
     while next < end {
         let (mut child, rx) = spawn_worker(config, reader, next, end)?;
-        stats.workers += 1;
         let mut ready = false;
         let mut current: Option<u64> = None;
         let mut done = false;
@@ -735,6 +751,14 @@ fn run_reader(config: &FuzzConfig, reader: Reader) -> anyhow::Result<ReaderStats
                     current = None;
                     bar.inc(1);
                 }
+                "g" => {
+                    let i = num(&f, 0);
+                    let text = unescape(&f.get(1..).unwrap_or_default().join(" "));
+                    stats
+                        .harness_errors
+                        .push((config.replay.is_none().then_some(i), text));
+                    bar.inc(1);
+                }
                 "x" => {
                     let example = unescape(&f.get(1..).unwrap_or_default().join(" "));
                     let entry = stats.shapes.entry(num(&f, 0)).or_default();
@@ -805,6 +829,7 @@ fn supervise(config: &FuzzConfig) -> anyhow::Result<ExitCode> {
                 reader.name()
             )?;
         }
+        describe_harness_errors(config, reader, &stats.harness_errors)?;
         all.push((reader, stats));
     }
     outln!(
@@ -858,11 +883,64 @@ fn supervise(config: &FuzzConfig) -> anyhow::Result<ExitCode> {
             }
         }
     }
+    let harness_errors: usize = all.iter().map(|(_, s)| s.harness_errors.len()).sum();
+    if harness_errors > 0 {
+        let inputs = if harness_errors == 1 {
+            "input"
+        } else {
+            "inputs"
+        };
+        bail!(
+            "{harness_errors} {inputs} could not be built and were not run (a bug in \
+             `ilirl fuzz`; see HARNESS ERROR above)"
+        );
+    }
     Ok(if crashed {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// Print the inputs of `reader` the fuzzer could not build: the first ones in full, then the
+/// others' iterations.
+fn describe_harness_errors(
+    config: &FuzzConfig,
+    reader: Reader,
+    errors: &[(Option<u64>, String)],
+) -> anyhow::Result<()> {
+    let name = reader.name();
+    for (iteration, text) in errors.iter().take(SHOWN_CRASHES) {
+        let which = match iteration {
+            Some(i) => format!("seed {}, iteration {i}", config.seed),
+            None => "the --replay file".to_string(),
+        };
+        outln!(
+            "HARNESS ERROR: reader {name}, {which}: building the input panicked (a bug in \
+             `ilirl fuzz`; the reader did not run it)"
+        )?;
+        for line in text.lines() {
+            outln!("    {line}")?;
+        }
+        if let Some(i) = iteration {
+            outln!(
+                "  reproduce: ilirl fuzz --reader {name} --seed {} --iteration {i}",
+                config.seed
+            )?;
+        }
+    }
+    if errors.len() > SHOWN_CRASHES {
+        let others: Vec<String> = errors
+            .iter()
+            .skip(SHOWN_CRASHES)
+            .map(|(i, _)| i.map_or("replay".into(), |i| i.to_string()))
+            .collect();
+        outln!(
+            "  {name}: inputs not built also at iterations {}",
+            others.join(", ")
+        )?;
+    }
+    Ok(())
 }
 
 /// Print a crash: reader, iteration, what happened, how to reproduce it, the input.
@@ -911,7 +989,7 @@ fn describe(config: &FuzzConfig, crash: &Crash) -> anyhow::Result<()> {
         Some(dir) => {
             std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
             let path = dir.join(format!("{reader}-seed{}-iter{i}.bin", config.seed));
-            std::fs::write(&path, &bytes).with_context(|| format!("writing {}", path.display()))?;
+            ilirl_io::atomic::write_bytes(&path, &bytes)?;
             outln!(
                 "  written to {} (replay: ilirl fuzz --reader {reader} --replay {})",
                 path.display(),
@@ -1009,5 +1087,15 @@ mod tests {
         assert_eq!(shape("byte 123 of 45"), "byte # of #");
         let s = "a\\b\nc\rd";
         assert_eq!(unescape(&escape(s)), s);
+    }
+
+    #[test]
+    fn caught_returns_the_value_or_the_panic_message() {
+        assert_eq!(caught(|| 5), Ok(5));
+        let text = caught(|| -> u8 { panic!("boom") }).unwrap_err();
+        assert!(text.contains("boom"), "{text}");
+        let n = 7;
+        let text = caught(|| -> u8 { panic!("boom {n}") }).unwrap_err();
+        assert!(text.contains("boom 7"), "{text}");
     }
 }

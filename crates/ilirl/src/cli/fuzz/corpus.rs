@@ -490,7 +490,7 @@ fn hand_chunked() -> Vec<u8> {
     chunk.extend_from_slice(&first.to_le_bytes());
     chunk.extend_from_slice(&last.to_le_bytes());
     chunk.extend_from_slice(&(records.len() as u64).to_le_bytes());
-    chunk.extend_from_slice(&mutate::crc32(&records).to_le_bytes());
+    chunk.extend_from_slice(&crc32fast::hash(&records).to_le_bytes());
     hand::string(&mut chunk, "");
     chunk.extend_from_slice(&(records.len() as u64).to_le_bytes());
     chunk.extend_from_slice(&records);
@@ -524,7 +524,7 @@ fn mcap_magic() -> Vec<u8> {
 
 /// Data end (its CRC over everything before it), an empty summary, the footer and the magic.
 fn finish_mcap(mut out: Vec<u8>) -> Vec<u8> {
-    let crc = mutate::crc32(&out);
+    let crc = crc32fast::hash(&out);
     hand::record(&mut out, 0x0f, &crc.to_le_bytes());
     hand::record(&mut out, 0x02, &[0u8; 20]);
     out.extend_from_slice(&mcap_magic());

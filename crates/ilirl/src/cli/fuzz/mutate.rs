@@ -144,35 +144,6 @@ fn format_edit(data: &mut Vec<u8>, format: Format, rng: &mut Rng) -> &'static st
     }
 }
 
-/// CRC-32 (IEEE, as zlib and `crc32fast`), for ilirl's `.rrd` checksum and the seeds' MCAP
-/// chunks.
-pub fn crc32(bytes: &[u8]) -> u32 {
-    const TABLE: [u32; 256] = {
-        let mut table = [0u32; 256];
-        let mut i = 0;
-        while i < 256 {
-            let mut c = i as u32;
-            let mut k = 0;
-            while k < 8 {
-                c = if c & 1 != 0 {
-                    0xEDB8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-                k += 1;
-            }
-            table[i] = c;
-            i += 1;
-        }
-        table
-    };
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc = TABLE[((crc ^ u32::from(b)) & 0xff) as usize] ^ (crc >> 8);
-    }
-    !crc
-}
-
 // ------------------------------------------------------------------------------------------
 // Generic byte edits
 // ------------------------------------------------------------------------------------------
@@ -823,7 +794,10 @@ pub mod rrd {
         if data.get(digits_at + digits..crc_at) != Some(b" crc32=") {
             return false;
         }
-        let crc = format!("{:08x}", crc32(data.get(..last.offset).unwrap_or_default()));
+        let crc = format!(
+            "{:08x}",
+            crc32fast::hash(data.get(..last.offset).unwrap_or_default())
+        );
         // The same number of bytes: the count zero-padded to the width written (the reader
         // parses "0101234" as 101234), or one digit wider in place of one of the two line
         // breaks after the CRC (the reader reads the first two words only).
@@ -904,8 +878,11 @@ pub mod rrd {
         Some(out)
     }
 
-    /// An LZ4 block (the format `lz4_flex::block` reads), at most `max` bytes out.
+    /// An LZ4 block (the format `lz4_flex::block` reads), at most `max` bytes out (and never
+    /// more than [`MAX_INPUT_BYTES`]: `max` comes from the input, which earlier edits may have
+    /// set to anything).
     fn lz4_decompress(src: &[u8], max: usize) -> Option<Vec<u8>> {
+        let max = max.min(MAX_INPUT_BYTES);
         let mut out = Vec::with_capacity(max);
         let mut i = 0;
         let length = |i: &mut usize, mut n: usize| -> Option<usize> {
@@ -1163,6 +1140,28 @@ pub mod rrd {
             assert_eq!(lz4_decompress(&[0x22, b'a', b'b', 3, 0], 8), None);
         }
 
+        /// The size bound comes from the input: a huge one neither allocates it nor lets the
+        /// output grow past [`MAX_INPUT_BYTES`].
+        #[test]
+        fn lz4_decompress_caps_the_size_the_input_claims() {
+            assert_eq!(
+                lz4_decompress(&lz4_literals(b"abc"), usize::MAX).unwrap(),
+                b"abc"
+            );
+            // "a", then a match at offset 1 of 4 + 15 + 255 k bytes, then no more literals.
+            let block = |k: usize| {
+                let mut b = vec![0x1f, b'a', 1, 0];
+                b.extend(std::iter::repeat_n(255, k));
+                b.extend([0, 0x00]);
+                b
+            };
+            let below = (MAX_INPUT_BYTES - 20) / 255;
+            let out = lz4_decompress(&block(below), usize::MAX).unwrap();
+            assert_eq!(out.len(), 1 + 4 + 15 + 255 * below);
+            assert!(out.iter().all(|&b| b == b'a'));
+            assert_eq!(lz4_decompress(&block(below + 1), usize::MAX), None);
+        }
+
         #[test]
         fn protobuf_fields_round_trip() {
             let mut proto = Vec::new();
@@ -1306,12 +1305,6 @@ pub mod mcap {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn crc32_is_the_ieee_one() {
-        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
-        assert_eq!(crc32(b""), 0);
-    }
 
     #[test]
     fn the_same_stream_gives_the_same_edits() {
