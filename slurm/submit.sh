@@ -38,7 +38,9 @@ ilirl=${ILIRL:-$(command -v ilirl || echo "$PWD/target/release/ilirl")}
 ilirl=$(cd "$(dirname "$ilirl")" && pwd)/$(basename "$ilirl")
 mkdir -p "$out/logs"
 out=$(cd "$out" && pwd)
-rm -f "$out"/part-*.json "$out/summary.json"
+# A previous run's outputs and logs (its diagnostics below would be taken for this run's).
+rm -f "$out"/part-*.json "$out"/part-*.rrd "$out/summary.json" "$out/tables.md" \
+  "$out/merged.rrd" "$out"/logs/shard-*.log "$out/logs/merge.log"
 export ILIRL="$ilirl" OUT="$out" SHARDS="$shards" RECORD="${RECORD:-0}"
 array=$(sbatch --parsable --array="0-$((shards - 1))" -o "$out/logs/shard-%a.log" \
   --export=ALL "$here/shard.sbatch" "$@")
@@ -50,9 +52,11 @@ if [ ${#wait[@]} -eq 0 ]; then
   echo "submitted merge job $merge; results in $out/summary.json when it ends"
 else
   echo "waiting for the merge job (after every shard)"
-  merge=$(sbatch "${merge_args[@]}" "${wait[@]}" "$here/merge.sbatch") || true
+  rc=0
+  merge=$(sbatch "${merge_args[@]}" "${wait[@]}" "$here/merge.sbatch") || rc=$?
   # A cancelled merge (a shard failed, so afterok can never hold) is not always a non-zero
-  # exit of `sbatch --wait`: the merged summary, written atomically, is the proof of success.
+  # exit of `sbatch --wait`: the merged summary, written atomically, is the proof of success;
+  # a non-zero exit of the merge job is a failure even with a summary.
   if [ ! -s "$out/summary.json" ]; then
     echo "submit.sh: no merged summary: a shard or the merge failed" >&2
     for log in "$out"/logs/shard-*.log "$out/logs/merge.log"; do
@@ -61,7 +65,12 @@ else
         tail -n 5 "$log" >&2
       fi
     done
-    exit 1
+    if [ "$rc" -eq 0 ]; then rc=1; fi
+    exit "$rc"
+  fi
+  if [ "$rc" -ne 0 ]; then
+    echo "submit.sh: merge job ${merge:-?} ended with exit code $rc (see $out/logs/merge.log)" >&2
+    exit "$rc"
   fi
   echo "merge job ${merge:-?} done: $out/summary.json"
 fi

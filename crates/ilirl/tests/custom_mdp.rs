@@ -97,7 +97,10 @@ fn an_exported_environment_run_from_its_file_matches_the_built_in_one() {
         (&results[0].0, &results[1].0),
         (&results[0].1, &results[1].1),
     ] {
-        for ((name, a), (_, b)) in built_in.iter().zip(file) {
+        assert_eq!(built_in.len(), file.len(), "{built_in:?} vs {file:?}");
+        assert!(!built_in.is_empty());
+        for ((name, a), (other, b)) in built_in.iter().zip(file) {
+            assert_eq!(name, other);
             assert!(
                 (a - b).abs() <= 1e-9 * a.abs().max(1e-3),
                 "{name}: {a} vs {b}"

@@ -133,28 +133,32 @@ fn a_directory_that_cannot_be_made_names_the_file_and_the_cause() {
 /// A 64 KiB tmpfs mounted for the test, unmounted when dropped.
 struct SmallFs(PathBuf);
 
+/// Set to 1 (CI does, as root) to make a tmpfs that cannot be mounted a failure, not a skip.
+const REQUIRE_MOUNT: &str = "ILIRL_REQUIRE_MOUNT";
+
 impl SmallFs {
-    /// `None` (and a message saying why the test is skipped) where mounting is not permitted.
+    /// `None` (and a message saying why the test is skipped) where mounting is not permitted;
+    /// a panic instead under `ILIRL_REQUIRE_MOUNT=1`.
     fn mount(dir: &Path) -> Option<SmallFs> {
         let at = dir.join("small");
         std::fs::create_dir_all(&at).unwrap();
         let out = Command::new("mount")
             .args(["-t", "tmpfs", "-o", "size=64k", "tmpfs", s(&at)])
             .output();
-        match out {
-            Ok(o) if o.status.success() => Some(SmallFs(at)),
-            Ok(o) => {
-                eprintln!(
-                    "SKIPPED: cannot mount a small tmpfs ({}): run as root for the full-disk test",
-                    String::from_utf8_lossy(&o.stderr).trim()
-                );
-                None
-            }
-            Err(e) => {
-                eprintln!("SKIPPED: cannot run mount ({e}): the full-disk test needs it");
-                None
-            }
-        }
+        let why = match out {
+            Ok(o) if o.status.success() => return Some(SmallFs(at)),
+            Ok(o) => format!(
+                "cannot mount a small tmpfs ({}): run as root for the full-disk test",
+                String::from_utf8_lossy(&o.stderr).trim()
+            ),
+            Err(e) => format!("cannot run mount ({e}): the full-disk test needs it"),
+        };
+        assert!(
+            std::env::var_os(REQUIRE_MOUNT).is_none_or(|v| v != "1"),
+            "{REQUIRE_MOUNT}=1 and {why}"
+        );
+        eprintln!("SKIPPED: {why}");
+        None
     }
 
     fn remount(&self, options: &str) -> bool {

@@ -278,3 +278,183 @@ fn merged_robot_shards_give_the_unsharded_summary_byte_for_byte() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--out"), "{}", stderr(&out));
 }
+
+/// A part file as JSON.
+fn part_json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+fn write_json(path: &Path, v: &serde_json::Value) {
+    std::fs::write(path, serde_json::to_vec(v).unwrap()).unwrap();
+}
+
+/// `merge PARTS --summary` (and `--out`) of hostile parts: exit 2 naming `needles`, no panic,
+/// nothing written.
+fn refused_merge(dir: &Path, parts: &[&Path], out: bool, needles: &[&str]) {
+    let merged = dir.join("merged.json");
+    let rrd = dir.join("merged.rrd");
+    let mut args = vec!["merge"];
+    args.extend(parts.iter().map(|p| s(p)));
+    args.extend(["--summary", s(&merged)]);
+    if out {
+        args.extend(["--out", s(&rrd)]);
+    }
+    let o = ilirl(&args);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+    for n in needles {
+        assert!(e.contains(n), "{args:?}: expected {n:?} in {e}");
+    }
+    assert!(!e.contains("panicked"), "{e}");
+    assert!(!merged.exists() && !rrd.exists(), "nothing is written: {e}");
+}
+
+#[test]
+fn a_part_with_a_huge_shard_or_seed_count_exits_2_naming_it_without_a_panic() {
+    let dir = tempdir().unwrap();
+    let parts = experiment_parts(dir.path(), 1, &[]);
+    let v = part_json(&parts[0]);
+    let with_histories = |v: &mut serde_json::Value, n: usize| {
+        for runs in v["experiments"][0]["runs"].as_array_mut().unwrap() {
+            runs["histories"].as_array_mut().unwrap().truncate(n);
+        }
+    };
+    // 2^61 shards (a vector of one slot per shard would not fit in memory): shard 0 holds no
+    // seed of the 7, and the other 2^61 - 1 shards are missing.
+    let mut shards = v.clone();
+    shards["fingerprint"]["shards"] = serde_json::json!(1u64 << 61);
+    shards["seed_range"] = serde_json::json!([0, 0]);
+    with_histories(&mut shards, 0);
+    let tiny = dir.path().join("tiny-shards.json");
+    write_json(&tiny, &shards);
+    refused_merge(
+        dir.path(),
+        &[&tiny],
+        false,
+        &[
+            "tiny-shards.json",
+            "missing shards 1, 2, 3",
+            "2305843009213693951 in all",
+        ],
+    );
+    // 2^62 seeds in 2^61 shards: shard 0 holds seeds 0 and 1; the seed count is refused as
+    // the commands refuse it (the results' memory limit), before any history is gathered.
+    let mut seeds = shards.clone();
+    seeds["fingerprint"]["seeds"] = serde_json::json!(1u64 << 62);
+    seeds["seed_range"] = serde_json::json!([0, 2]);
+    seeds["experiments"] = v["experiments"].clone();
+    with_histories(&mut seeds, 2);
+    let huge = dir.path().join("huge-seeds.json");
+    write_json(&huge, &seeds);
+    refused_merge(
+        dir.path(),
+        &[&huge],
+        false,
+        &["huge-seeds.json", "--seeds 4611686018427387904", "limit"],
+    );
+    // No shard at all.
+    let mut zero = v.clone();
+    zero["fingerprint"]["shards"] = serde_json::json!(0);
+    let none = dir.path().join("zero-shards.json");
+    write_json(&none, &zero);
+    refused_merge(
+        dir.path(),
+        &[&none],
+        false,
+        &["zero-shards.json", "shard 0 of 0 does not exist"],
+    );
+}
+
+#[test]
+fn hostile_history_contents_exit_2_naming_the_part_without_a_panic() {
+    let dir = tempdir().unwrap();
+    let rrd = dir.path().join("shard.rrd");
+    let parts = experiment_parts(dir.path(), 2, &["--out", s(&rrd)]);
+    let good = [part_json(&parts[0]), part_json(&parts[1])];
+    // The unmodified parts merge, with the recording.
+    run_ok(&[
+        "merge",
+        s(&parts[0]),
+        s(&parts[1]),
+        "--summary",
+        s(&dir.path().join("ok.json")),
+        "--out",
+        s(&dir.path().join("ok.rrd")),
+    ]);
+    // (part, strategy: random r-cirl spirl-0.1 batch, history, change, expected message)
+    type Change = fn(&mut serde_json::Value);
+    let cases: [(usize, usize, usize, Change, &[&str]); 6] = [
+        // Part 1 holds seed indices 3..6: a demonstration index past Hanoi's pool.
+        (
+            1,
+            1,
+            0,
+            |h| h["taken"][0][0] = serde_json::json!(100_000),
+            &["r-cirl, seed index 3: step 0 took demonstration 100000, not one of the"],
+        ),
+        (
+            1,
+            2,
+            1,
+            |h| h["taken"][0] = serde_json::json!([0, usize::MAX]),
+            &["spirl-0.1, seed index 4: step 0 took demonstration 18446744073709551615"],
+        ),
+        // Seed index 1 keeps no weights; its final weights have a feature too few.
+        (
+            0,
+            0,
+            1,
+            |h| {
+                h["final_weights"].as_array_mut().unwrap().pop();
+            },
+            &["random, seed index 1: final weights of", "features"],
+        ),
+        // Seed index 0's w_t (the recording's learned reward).
+        (
+            0,
+            3,
+            0,
+            |h| {
+                for w in h["weights"].as_array_mut().unwrap() {
+                    w.as_array_mut().unwrap().push(serde_json::json!(0.5));
+                }
+                h["final_weights"]
+                    .as_array_mut()
+                    .unwrap()
+                    .push(serde_json::json!(0.5));
+            },
+            &["batch, seed index 0: final weights of", "features"],
+        ),
+        (
+            1,
+            2,
+            0,
+            |h| {
+                h["lambda"].as_array_mut().unwrap().pop();
+            },
+            &["spirl-0.1, seed index 3: ", "lambda values for"],
+        ),
+        (
+            1,
+            3,
+            2,
+            |h| {
+                h["feature_error"].as_array_mut().unwrap().pop();
+                h["reward_error"].as_array_mut().unwrap().pop();
+            },
+            &["batch, seed index 5: ", "feature errors for"],
+        ),
+    ];
+    for (k, (part, strategy, history, change, needle)) in cases.into_iter().enumerate() {
+        let mut v = good[part].clone();
+        change(&mut v["experiments"][0]["runs"][strategy]["histories"][history]);
+        let bad = dir.path().join(format!("bad-{k}.json"));
+        write_json(&bad, &v);
+        let mut given = [parts[0].as_path(), parts[1].as_path()];
+        given[part] = &bad;
+        let name = format!("bad-{k}.json");
+        let mut needles = vec![name.as_str()];
+        needles.extend(needle);
+        refused_merge(dir.path(), &given, true, &needles);
+    }
+}

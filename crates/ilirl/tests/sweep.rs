@@ -46,7 +46,44 @@ fn a_sweep_is_bit_identical_at_one_and_two_threads() {
     for key in ["mean_diff", "ratio", "ci", "p", "p_holm", "holds"] {
         assert!(!claim[key].is_null(), "{key} missing in {claim}");
     }
-    assert!(claim["p_holm"].as_f64().unwrap() >= claim["p"].as_f64().unwrap());
+    assert_holm_corrected(&doc);
+}
+
+/// Every claim's `p_holm` is Holm's step-down correction of its `p` over all the atlas's
+/// claims (m = `holm_tests`, the number of claims): with the p values sorted ascending,
+/// p_holm of the k-th (from 0) is the running maximum of min(1, (m - k) p). A p that is not
+/// a number (JSON null) sorts last and keeps no p_holm.
+fn assert_holm_corrected(doc: &serde_json::Value) {
+    let claims: Vec<&serde_json::Value> = doc["cells"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|c| c["claims"].as_object().unwrap().values())
+        .collect();
+    let m = doc["holm_tests"].as_u64().unwrap() as usize;
+    assert_eq!(m, claims.len(), "holm_tests is the number of claims");
+    assert!(m > 1, "a correction over {m} claims tests nothing");
+    let mut by_p: Vec<(f64, Option<f64>)> = Vec::new();
+    for c in &claims {
+        match c["p"].as_f64() {
+            Some(p) => by_p.push((p, c["p_holm"].as_f64())),
+            None => assert!(c["p_holm"].is_null(), "p is not a number: {c}"),
+        }
+    }
+    by_p.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut running = 0.0_f64;
+    let mut corrected = 0;
+    for (k, (p, p_holm)) in by_p.iter().enumerate() {
+        running = running.max(((m - k) as f64 * p).min(1.0));
+        let got = p_holm.unwrap_or_else(|| panic!("p {p} without p_holm"));
+        assert!(
+            (got - running).abs() <= 1e-12 * running.abs(),
+            "claim {k} of {m} by p: p {p}, p_holm {got}, Holm's {running}"
+        );
+        corrected += usize::from(got > *p);
+    }
+    // The correction changed something (not p_holm = p left as the claims start).
+    assert!(corrected > 0, "no p_holm above its p: {by_p:?}");
 }
 
 #[test]
@@ -183,10 +220,13 @@ fn paper_under_a_specs_choices_is_the_sweeps_cell_and_merges_from_shards() {
         assert!(out.status.success(), "{}", stderr(&out));
         let a: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&atlas).unwrap()).unwrap();
+        let mut compared = 0;
         for (e, strategy, mean) in feature_means(&paper).iter().filter(|(e, _, _)| e == env) {
             let cell = &a["cells"][0]["results"][strategy]["final_feature_error_mean"];
             assert_eq!(cell.as_f64(), Some(*mean), "{e} {strategy}");
+            compared += 1;
         }
+        assert!(compared > 0, "no {env} experiment in the paper's summary");
     }
     // Sharded and merged: the parts carry the choices.
     let mut parts = Vec::new();

@@ -21,7 +21,8 @@ use anyhow::{Context, bail};
 use serde::{Deserialize, Serialize};
 
 use super::run::{Experiment, ExperimentParams, ExperimentResult, StrategyRuns};
-use ilirl_core::teach::{History, LearnerStart, Strategy};
+use ilirl_core::env::EnvName;
+use ilirl_core::teach::{History, LearnerStart, Strategy, Task};
 
 /// The format tag of a part file.
 pub const PART_FORMAT: &str = "ilirl-part/1";
@@ -127,17 +128,18 @@ impl PartParams {
             slip: p.slip,
             mc_rollouts: p.mc_rollouts,
             tol: p.tol,
-            learner_start: learner_start_name(p.learner_start).to_string(),
+            learner_start: p.learner_start.name().to_string(),
             choices: p.choices.clone(),
         }
     }
 
     pub fn to_params(&self, f: &Fingerprint) -> anyhow::Result<ExperimentParams> {
-        let learner_start = match self.learner_start.as_str() {
-            "minibatch" => LearnerStart::Minibatch,
-            "global" => LearnerStart::Global,
-            other => bail!("learner_start {other:?} is neither minibatch nor global"),
-        };
+        let learner_start = LearnerStart::parse(&self.learner_start).with_context(|| {
+            format!(
+                "learner_start {:?} is neither minibatch nor global",
+                self.learner_start
+            )
+        })?;
         Ok(ExperimentParams {
             env: self.env.clone(),
             strategies: self.strategies.clone(),
@@ -151,13 +153,6 @@ impl PartParams {
             keep_weights: f.keep_weights,
             choices: self.choices.clone(),
         })
-    }
-}
-
-fn learner_start_name(s: LearnerStart) -> &'static str {
-    match s {
-        LearnerStart::Minibatch => "minibatch",
-        LearnerStart::Global => "global",
     }
 }
 
@@ -198,6 +193,9 @@ pub struct Part {
     /// index 0 the rollouts of seed 0's learners), as its summary JSON.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robot: Option<RobotPart>,
+    /// The file it was read from ([`Part::read`]), for the errors of the join.
+    #[serde(skip)]
+    source: Option<PathBuf>,
 }
 
 /// What a robot shard adds to its part.
@@ -292,6 +290,7 @@ impl Part {
                 })
                 .collect(),
             robot: None,
+            source: None,
         }
     }
 
@@ -299,7 +298,7 @@ impl Part {
     pub fn read(path: &Path) -> anyhow::Result<Part> {
         let bytes =
             std::fs::read(path).with_context(|| format!("cannot read part {}", path.display()))?;
-        let part: Part = serde_json::from_slice(&bytes)
+        let mut part: Part = serde_json::from_slice(&bytes)
             .with_context(|| format!("{} is not an ilirl part file", path.display()))?;
         if part.format != PART_FORMAT {
             bail!(
@@ -310,15 +309,35 @@ impl Part {
         }
         part.check_shape()
             .with_context(|| format!("{} is inconsistent", path.display()))?;
+        part.source = Some(path.to_path_buf());
         Ok(part)
     }
 
-    /// The part's own consistency: its range is its shard's, and every experiment and
-    /// strategy holds one history per seed of the range.
+    /// The part's file, or its shard when it was not read from one.
+    fn origin(&self) -> String {
+        match &self.source {
+            Some(path) => path.display().to_string(),
+            None => format!("shard {}/{}", self.shard, self.fingerprint.shards),
+        }
+    }
+
+    /// The part's own consistency: its fingerprint's settings are ones the commands accept
+    /// (the seeds within the memory limit), its range is its shard's, and every experiment and
+    /// strategy holds one history per seed of the range, each a training run's shape. Nothing
+    /// is allocated by the numbers of the file before they are checked.
     fn check_shape(&self) -> anyhow::Result<()> {
         let f = &self.fingerprint;
         if f.shards == 0 || self.shard >= f.shards {
             bail!("shard {} of {} does not exist", self.shard, f.shards);
+        }
+        for p in &f.experiments {
+            let params = p.to_params(f).with_context(|| p.env.clone())?;
+            let checked = if f.command == "robot" {
+                params.check_for(EnvName::Robot)
+            } else {
+                params.check()
+            };
+            checked.with_context(|| format!("{}: the settings of the sweep", p.env))?;
         }
         let range = Shard {
             index: self.shard,
@@ -361,20 +380,133 @@ impl Part {
                         range.len()
                     );
                 }
-                if let Some(h) = r.histories.iter().find(|h| {
-                    h.feature_error.is_empty() || h.feature_error.len() != h.reward_error.len()
-                }) {
+                let self_paced =
+                    matches!(Strategy::parse(&r.strategy), Ok(Strategy::SelfPaced { .. }));
+                for (h, seed) in r.histories.iter().zip(range.clone()) {
+                    let kept = f.keep_weights && seed == 0;
+                    let pool = self.robot.as_ref().map(|robot| robot.n_demos);
+                    if let Some(problem) = h.shape_problem(self_paced, kept, pool) {
+                        bail!("{} {}, seed index {seed}: {problem}", p.env, r.strategy);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Every history of experiment `k` against its task: the demonstrations taken are the
+    /// task's, the weights have its number of features. An error names the part's file.
+    fn check_against(&self, k: usize, task: &Task) -> anyhow::Result<()> {
+        let (n_demos, n_features) = (task.n_demos(), task.mdp.n_features());
+        let (Some(e), Some(p)) = (self.experiments.get(k), self.fingerprint.experiments.get(k))
+        else {
+            bail!("{}: no experiment {k}", self.origin());
+        };
+        for r in &e.runs {
+            for (j, h) in r.histories.iter().enumerate() {
+                if let Some(problem) = h.task_problem(n_demos, n_features) {
                     bail!(
-                        "{} {}: a history with {} feature and {} reward errors",
+                        "{}: {} {}, seed index {}: {problem}",
+                        self.origin(),
                         p.env,
                         r.strategy,
-                        h.feature_error.len(),
-                        h.reward_error.len()
+                        self.seed_range[0].saturating_add(j)
                     );
                 }
             }
         }
         Ok(())
+    }
+}
+
+impl PartHistory {
+    /// What makes this history not the shape of a training run's, if anything: one error of
+    /// each kind per step and one at the end, SPIRL's lambda at each step (no lambda for the
+    /// other strategies), w_0 .. w_T for seed index 0 of a run keeping weights (`kept`) and
+    /// none otherwise, every weight vector of one length, and (when the pool's size is known)
+    /// at most one step per demonstration, on demonstrations of the pool.
+    fn shape_problem(
+        &self,
+        self_paced: bool,
+        kept: bool,
+        n_demos: Option<usize>,
+    ) -> Option<String> {
+        let steps = self.taken.len();
+        if self.feature_error.len() != steps.saturating_add(1) {
+            return Some(format!(
+                "{} feature errors for {steps} steps (expected one more than the steps)",
+                self.feature_error.len()
+            ));
+        }
+        if self.reward_error.len() != self.feature_error.len() {
+            return Some(format!(
+                "{} reward errors and {} feature errors",
+                self.reward_error.len(),
+                self.feature_error.len()
+            ));
+        }
+        let lambdas = if self_paced { steps } else { 0 };
+        if self.lambda.len() != lambdas {
+            return Some(format!(
+                "{} lambda values for {steps} steps (expected {lambdas})",
+                self.lambda.len()
+            ));
+        }
+        let weights = if kept { steps.saturating_add(1) } else { 0 };
+        if self.weights.len() != weights {
+            return Some(format!(
+                "{} weight vectors for {steps} steps (expected {weights})",
+                self.weights.len()
+            ));
+        }
+        if let Some(w) = self
+            .weights
+            .iter()
+            .find(|w| w.len() != self.final_weights.len())
+        {
+            return Some(format!(
+                "a weight vector of {} numbers, the final weights have {}",
+                w.len(),
+                self.final_weights.len()
+            ));
+        }
+        n_demos.and_then(|n| self.demos_problem(n))
+    }
+
+    /// What does not fit a task of `n_demos` demonstrations and `n_features` features.
+    fn task_problem(&self, n_demos: usize, n_features: usize) -> Option<String> {
+        if self.final_weights.len() != n_features {
+            return Some(format!(
+                "final weights of {} numbers, the task has {n_features} features",
+                self.final_weights.len()
+            ));
+        }
+        if let Some(w) = self.weights.iter().find(|w| w.len() != n_features) {
+            return Some(format!(
+                "a weight vector of {} numbers, the task has {n_features} features",
+                w.len()
+            ));
+        }
+        self.demos_problem(n_demos)
+    }
+
+    /// Steps beyond one per demonstration, or a taken index outside the pool of `n_demos`.
+    fn demos_problem(&self, n_demos: usize) -> Option<String> {
+        if self.taken.len() > n_demos {
+            return Some(format!(
+                "{} steps, more than the {n_demos} demonstrations",
+                self.taken.len()
+            ));
+        }
+        self.taken.iter().enumerate().find_map(|(t, batch)| {
+            batch.iter().find(|&&i| i >= n_demos).map(|i| {
+                format!(
+                    "step {t} took demonstration {i}, not one of the {n_demos} demonstrations \
+                     (0..={})",
+                    n_demos.saturating_sub(1)
+                )
+            })
+        })
     }
 }
 
@@ -406,38 +538,54 @@ pub fn join_parts(paths: &[PathBuf]) -> anyhow::Result<(Fingerprint, Vec<Part>)>
             );
         }
     }
-    let mut by_shard: Vec<Option<usize>> = vec![None; fingerprint.shards];
-    for (k, (path, p)) in parts.iter().enumerate() {
-        match by_shard.get_mut(p.shard) {
-            Some(Some(other)) => bail!(
-                "shard {} appears twice: {} and {}",
-                p.shard,
-                parts[*other].0.display(),
-                path.display()
-            ),
-            Some(slot) => *slot = Some(k),
-            None => bail!("{}: shard {} out of range", path.display(), p.shard),
-        }
-    }
-    let missing: Vec<String> = by_shard
+    // (shard, position in `parts`), in shard order: nothing is sized by the shard count,
+    // which only the fingerprint states (a shard count above the seeds is valid: its shards
+    // past the seeds hold none).
+    let mut order: Vec<(usize, usize)> = parts
         .iter()
         .enumerate()
-        .filter(|(_, s)| s.is_none())
-        .map(|(k, _)| k.to_string())
+        .map(|(k, (_, p))| (p.shard, k))
         .collect();
-    if !missing.is_empty() {
+    order.sort_unstable();
+    if let Some(w) = order.windows(2).find(|w| w[0].0 == w[1].0) {
+        bail!(
+            "shard {} appears twice: {} and {}",
+            w[0].0,
+            parts[w[0].1].0.display(),
+            parts[w[1].1].0.display()
+        );
+    }
+    if let Some(&(shard, k)) = order.iter().find(|(shard, _)| *shard >= fingerprint.shards) {
+        bail!("{}: shard {shard} out of range", parts[k].0.display());
+    }
+    let n_missing = fingerprint.shards - order.len();
+    if n_missing > 0 {
+        /// Missing shard numbers listed at most.
+        const LISTED: usize = 20;
+        let mut present = order.iter().map(|&(shard, _)| shard).peekable();
+        let mut missing: Vec<String> = Vec::new();
+        for k in 0..fingerprint.shards {
+            if present.next_if_eq(&k).is_none() {
+                missing.push(k.to_string());
+                if missing.len() == LISTED {
+                    break;
+                }
+            }
+        }
+        if n_missing > LISTED {
+            missing.push(format!("... ({n_missing} in all)"));
+        }
         let given: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
         bail!(
             "missing shard{} {} of {} (given: {})",
-            if missing.len() > 1 { "s" } else { "" },
+            if n_missing > 1 { "s" } else { "" },
             missing.join(", "),
             fingerprint.shards,
             given.join(", ")
         );
     }
-    let order: Vec<usize> = by_shard.into_iter().flatten().collect();
     let mut parts: Vec<Option<Part>> = parts.into_iter().map(|(_, p)| Some(p)).collect();
-    let ordered: Vec<Part> = order.iter().filter_map(|&k| parts[k].take()).collect();
+    let ordered: Vec<Part> = order.iter().filter_map(|&(_, k)| parts[k].take()).collect();
     Ok((fingerprint, ordered))
 }
 
@@ -454,10 +602,15 @@ pub fn join(fingerprint: Fingerprint, ordered: Vec<Part>) -> anyhow::Result<Join
 /// Every experiment's per-strategy histories over all seeds, from complete parts in shard
 /// order.
 pub fn histories(f: &Fingerprint, parts: Vec<Part>) -> Vec<Vec<Vec<History>>> {
+    // The histories the parts hold (the seeds, for complete parts), not the fingerprint's count.
+    let held: usize = parts
+        .iter()
+        .map(|p| p.seed_range[1].saturating_sub(p.seed_range[0]))
+        .fold(0, usize::saturating_add);
     let mut per_experiment: Vec<Vec<Vec<History>>> = f
         .experiments
         .iter()
-        .map(|p| vec![Vec::with_capacity(f.seeds); p.strategies.len()])
+        .map(|p| vec![Vec::with_capacity(held); p.strategies.len()])
         .collect();
     for part in parts {
         for (e, pe) in per_experiment.iter_mut().zip(part.experiments) {
@@ -488,15 +641,24 @@ fn difference(a: &Fingerprint, b: &Fingerprint) -> String {
     }
 }
 
-/// The experiments' results over all seeds from complete parts in shard order.
+/// The experiments' results over all seeds from complete parts in shard order. Every history
+/// is checked against its experiment's task first (the recording indexes the demonstrations
+/// and the features by them): an error names the part.
 fn rebuild(f: &Fingerprint, parts: Vec<Part>) -> anyhow::Result<Vec<ExperimentResult>> {
+    let mut built = Vec::with_capacity(f.experiments.len());
+    for (k, p) in f.experiments.iter().enumerate() {
+        let experiment = p.to_params(f)?.check()?;
+        let task = experiment.build_task()?;
+        for part in &parts {
+            part.check_against(k, &task)?;
+        }
+        built.push((experiment, task));
+    }
     let per_experiment = histories(f, parts);
-    f.experiments
-        .iter()
+    Ok(built
+        .into_iter()
         .zip(per_experiment)
-        .map(|(p, histories)| {
-            let experiment = p.to_params(f)?.check()?;
-            let task = experiment.build_task()?;
+        .map(|((experiment, task), histories)| {
             let runs = experiment
                 .strategies
                 .iter()
@@ -508,13 +670,13 @@ fn rebuild(f: &Fingerprint, parts: Vec<Part>) -> anyhow::Result<Vec<ExperimentRe
                     },
                 )
                 .collect();
-            Ok(ExperimentResult {
+            ExperimentResult {
                 experiment,
                 task,
                 runs,
-            })
+            }
         })
-        .collect()
+        .collect())
 }
 
 /// Restrict a validated experiment to `shard`'s seeds.

@@ -4,7 +4,6 @@
 
 use std::path::Path;
 
-
 use super::spec::SweepSpec;
 use super::sweep::CellResult;
 use ilirl_record::atlas::{

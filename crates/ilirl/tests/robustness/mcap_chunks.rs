@@ -161,6 +161,10 @@ fn bit_flips_in_every_chunk_return_in_bounded_time() {
     let (cases, chunks, errors, slowest) = sweep(&recording(3000), 97);
     eprintln!("ours: {cases} flips in {chunks} chunks, {errors} errors, slowest {slowest:?}");
     assert!(cases > 1000);
+    // Our writer stores the data section's CRC (and each chunk's), and the reader validates
+    // them: every flipped bit inside a chunk, which lies in the data section, is an error
+    // (1453 of 1453 flips when measured), whether or not the chunk's own fields notice it.
+    assert_eq!(errors, cases, "a damaged chunk decoded despite the CRCs");
 }
 
 #[test]
@@ -174,5 +178,12 @@ fn bit_flips_in_chunks_without_crcs_return_in_bounded_time() {
              slowest {slowest:?}"
         );
         assert!(chunks > 3);
+        // Without CRCs the damage reaches the decompressor and the record parser: they
+        // refuse some flips (header fields, compressed streams) and others still decode (a
+        // flipped bit in a sample value cannot be detected without a CRC; measured: Zstd 2707, Lz4 6281 errors of about 6000 flips each).
+        assert!(
+            errors > 0 && errors < cases,
+            "{compression:?}: {errors} errors of {cases} flips"
+        );
     }
 }
